@@ -1,0 +1,82 @@
+"""Time one NeRF training step (coarse + fine forward, backward, Adam) for nerf5d, fp32 vs bf16 autocast.
+
+Prints ms/step; asserts nothing. Sizes: ``cpu`` is the calibrated CPU setup (4x128 trunk, 1024 rays, 64 stratified
+samples, no fine pass, see ../shared/notes/cpu-calibration.md), ``cpu_hier`` adds a 64-sample fine pass, ``report`` is
+the paper's 8x256, 1024 rays, 64 + 128 samples with separate coarse and fine networks.
+
+    .venv/bin/python bench/bench_render_step.py [--sizes cpu report] [--steps 3] [--device auto]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+
+from nerfpipe.fields import make_field
+from nerfpipe.render import render_rays
+from nerfpipe.utils import pick_device
+
+SIZES = {  # name: (depth, width, rays, n_coarse, n_fine)
+    "cpu": (4, 128, 1024, 64, 0),
+    "cpu_hier": (4, 128, 1024, 64, 64),
+    "report": (8, 256, 1024, 64, 128),
+}
+
+
+def bench(size: str, precision: str, steps: int, device: torch.device) -> float:
+    depth, width, n_rays, n_coarse, n_fine = SIZES[size]
+    torch.manual_seed(0)
+    coarse = make_field("nerf5d", depth=depth, width=width).to(device)
+    fine = make_field("nerf5d", depth=depth, width=width).to(device) if n_fine > 0 else None
+    params = list(coarse.parameters()) + (list(fine.parameters()) if fine is not None else [])
+    opt = torch.optim.Adam(params, lr=5e-4)
+    g = torch.Generator(device=device).manual_seed(0)
+    # Blender-like rays: origins on a sphere of radius 4, looking at the origin, near 2 / far 6.
+    rays_o = torch.nn.functional.normalize(torch.randn(n_rays, 3, device=device, generator=g), dim=-1) * 4.0
+    rays_d = -rays_o / 4.0 + 0.1 * torch.randn(n_rays, 3, device=device, generator=g)
+    target = torch.rand(n_rays, 3, device=device, generator=g)
+
+    def step() -> None:
+        out = render_rays(rays_o, rays_d, near=2.0, far=6.0, coarse=coarse, fine=fine, n_coarse=n_coarse,
+                          n_fine=n_fine, perturb=True, white_background=True, precision=precision, generator=g)
+        loss = ((out["coarse"]["rgb"] - target) ** 2).mean()
+        if out["fine"] is not None:
+            loss = loss + ((out["fine"]["rgb"] - target) ** 2).mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+
+    def sync() -> None:
+        if device.type == "cuda":
+            torch.cuda.synchronize()
+
+    step()                                  # warm-up (allocator, autocast caches, oneDNN kernels)
+    sync()
+    start = time.perf_counter()
+    for _ in range(steps):
+        step()
+    sync()
+    return (time.perf_counter() - start) / steps * 1e3
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", nargs="+", default=list(SIZES), choices=list(SIZES))
+    ap.add_argument("--precisions", nargs="+", default=["fp32", "bf16"], choices=["fp32", "bf16"])
+    ap.add_argument("--steps", type=int, default=3)
+    ap.add_argument("--device", default="auto")
+    args = ap.parse_args()
+    device = pick_device(args.device)
+    print(f"device={device} torch={torch.__version__} threads={torch.get_num_threads()} steps={args.steps}")
+    print(f"{'size':<9} {'net':<6} {'rays':>5} {'samples':>8} {'precision':<9} {'ms/step':>9}")
+    for size in args.sizes:
+        depth, width, n_rays, n_coarse, n_fine = SIZES[size]
+        for precision in args.precisions:
+            ms = bench(size, precision, args.steps, device)
+            print(f"{size:<9} {depth}x{width:<4} {n_rays:>5} {f'{n_coarse}+{n_fine}':>8} {precision:<9} {ms:>9.1f}",
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()

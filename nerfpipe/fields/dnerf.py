@@ -1,0 +1,50 @@
+"""D-NeRF (Pumarola et al. 2021): a deformation MLP maps (x, t) to the canonical space of a static NeRF."""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from ..encoding import PositionalEncoding
+from ..mlp import MLP
+from .nerf import NeRFField, flatten_points, fp32_region, valid_skips
+
+
+class DNeRFField(nn.Module):
+    """``Phi(PE(x), PE(t)) -> dx`` (linear head), then ``canonical(x + dx, d)``; dx == 0 exactly at t == 0.
+
+    The zero at t = 0 is a ``torch.where`` on the fp32 time (as D-NeRF's ``zero_canonical``), so it is exact in any
+    precision: the canonical frame is the scene at t = 0. ``deformation(x, t)`` returns dx (fp32) for the samplers.
+    """
+
+    uses_time = True
+
+    def __init__(self, canonical: NeRFField, deform_depth: int = 8, deform_width: int = 256,
+                 deform_skips: tuple[int, ...] = (4,), xyz_freqs: int | None = 10, time_freqs: int | None = 10,
+                 include_input: bool = True):
+        super().__init__()
+        if canonical.uses_time:
+            raise ValueError("the canonical field of a D-NeRF must be static (time_freqs=None); got one that uses time")
+        self.canonical = canonical
+        self.uses_directions = canonical.uses_directions
+        self.xyz_enc = PositionalEncoding(3, xyz_freqs, include_input)
+        self.time_enc = PositionalEncoding(1, time_freqs, include_input)
+        self.deform = MLP(self.xyz_enc.out_dim + self.time_enc.out_dim, 3, deform_depth, deform_width,
+                          valid_skips(tuple(deform_skips), deform_depth), out_activation="none")
+
+    def deformation(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """dx (..., 3) fp32 for points x (..., 3) at times t (..., 1); exactly 0 where t == 0."""
+        lead = x.shape[:-1]
+        x = flatten_points("x", x, 3)
+        t = flatten_points("t", t, 1, x.shape[0])
+        with fp32_region(x):
+            h = torch.cat([self.xyz_enc(x), self.time_enc(t)], dim=-1)
+        raw = self.deform(h).float()
+        dx = torch.where(t == 0, torch.zeros_like(raw), raw)
+        return dx.reshape(*lead, 3)
+
+    def forward(self, x: torch.Tensor, d: torch.Tensor | None = None, t: torch.Tensor | None = None
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+        if t is None:
+            raise ValueError("a D-NeRF field needs t (N, 1); got t=None")
+        dx = self.deformation(x, t)
+        return self.canonical(x.float() + dx, d, None)

@@ -1,0 +1,70 @@
+# nerfpipe parameters: one section per stage (example-get-started style).
+# Each stage in dvc.yaml depends only on the keys it reads, so editing a knob reruns just its dependents.
+
+data:
+  image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
+  image_size: 128           # the 2D fit's image is resized to image_size x image_size
+  static:
+    source: procedural      # or ../shared/datasets/nerf_synthetic/lego (read in place, loaded at `resolution`)
+    resolution: 100
+    n_train: 100
+    n_val: 8
+    n_test: 8
+    seed: 0
+    supersample: 2
+    test_split: test
+    white_background: true
+  dynamic:
+    source: procedural      # or ../shared/datasets/dnerf/lego with test_split: val
+    resolution: 100
+    n_train: 100
+    n_val: 8
+    n_test: 10
+    seed: 1
+    supersample: 2
+    test_split: test
+    white_background: true
+
+ablate2d:
+  train:                    # shared by every config: editing these reruns all of them
+    epochs: 40              # the report's 40 epochs over the image's pixels
+    batch_size: 1024
+    lr: 1.0e-3
+    lr_final: 1.0e-4
+    precision: bf16         # bf16 autocast for the matmuls (about 3x faster on AMX CPUs); fp32 for exact math
+    seed: 0
+    log_every: 16
+  configs:                  # the report's Table 1 rows: hidden layers x width, PE frequencies, PE on/off
+    l3:   {layers: 3, width: 1024, freqs: 10, pe: true}
+    l4:   {layers: 4, width: 1024, freqs: 10, pe: true}
+    l5:   {layers: 5, width: 1024, freqs: 10, pe: true}
+    w64:  {layers: 4, width: 64, freqs: 10, pe: true}
+    w256: {layers: 4, width: 256, freqs: 10, pe: true}
+    f2:   {layers: 4, width: 1024, freqs: 2, pe: true}
+    f5:   {layers: 4, width: 1024, freqs: 5, pe: true}
+    nope: {layers: 4, width: 1024, freqs: 10, pe: false}
+
+train_static:
+  train:                    # shared by the three variants
+    steps: 2000
+    batch_rays: 1024
+    lr: 5.0e-4
+    lr_final: 5.0e-5
+    precision: bf16         # bf16 autocast for the field MLPs; encodings and compositing stay fp32
+    seed: 0
+    log_every: 25
+    eval_every: 500
+    eval_views: 2
+    checkpoint_every: 250
+    chunk: 8192
+  variants:                 # CPU defaults; the report's exact 5D NeRF: depth 8, width 256, skips [4],
+                            # n_coarse 64, n_fine 128, fine_network true (see README)
+    nerf5d:      {field: nerf5d,      depth: 4, width: 128, skips: [], xyz_freqs: 10, dir_freqs: 4, n_coarse: 32, n_fine: 32}
+    nerf3d:      {field: nerf3d,      depth: 4, width: 128, skips: [], xyz_freqs: 10, n_coarse: 32, n_fine: 32}
+    nerf5d_nope: {field: nerf5d_nope, depth: 4, width: 128, skips: [], n_coarse: 32, n_fine: 32}
+
+eval_static:
+  chunk: 8192
+  max_views: 0              # 0 = every test view
+  gif_frames: 24
+  gif_resolution: 100
