@@ -106,6 +106,7 @@ stages:
         - data.static.test_split
       deps:
         - stages/train_static.py
+        - nerfpipe/pipeline.py
         - nerfpipe/train.py
         - nerfpipe/render
         - nerfpipe/fields
@@ -139,6 +140,7 @@ stages:
       - data.static.test_split
     deps:
       - stages/eval_static.py
+      - nerfpipe/pipeline.py
       - nerfpipe/evaluate.py
       - nerfpipe/render
       - data/scenes/static
@@ -157,4 +159,74 @@ stages:
           cache: false
     metrics:
       - metrics/static:
+          cache: false
+
+  # ------------------------------------------------------------------ report Sec. 4: dynamic NeRF
+  pretrain:
+    foreach: ${pretrain.models}
+    do:
+      cmd: python stages/pretrain.py --model ${key}
+      params:
+        - pretrain.train
+        - pretrain.models.${key}
+        - data.dynamic.resolution
+        - data.dynamic.white_background
+        - data.dynamic.test_split
+      deps:
+        - stages/pretrain.py
+        - nerfpipe/pipeline.py
+        - nerfpipe/train.py
+        - nerfpipe/render
+        - nerfpipe/fields
+        - nerfpipe/encoding.py
+        - nerfpipe/mlp.py
+        - nerfpipe/rays.py
+        - data/scenes/dynamic
+      outs:
+        - runs/pretrain/${key}:
+            persist: true     # holds the checkpoint: a killed run resumes from it
+      plots:
+        - logs/pretrain/${key}/train.tsv:
+            cache: false
+            persist: true
+            x: step
+            y: psnr
+        - logs/pretrain/${key}/val.tsv:
+            cache: false
+            persist: true
+            x: step
+            y: psnr
+
+  eval_pretrain:
+    cmd: python stages/eval_pretrain.py
+    params:
+      - eval_pretrain
+      - pretrain.models
+      - pretrain.train.precision
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+      - data.dynamic.test_split
+    deps:
+      - stages/eval_pretrain.py
+      - nerfpipe/pipeline.py
+      - nerfpipe/evaluate.py
+      - nerfpipe/render
+      - data/scenes/dynamic
+      - runs/pretrain
+      - logs/pretrain
+    outs:
+      - reports/figures/pretrain_curves.png:
+          cache: false
+      - reports/figures/pretrain_views.png:
+          cache: false
+      - reports/figures/pretrain_speed_accuracy.png:
+          cache: false
+      - reports/figures/pretrain_tnerf_time.gif:
+          cache: false
+      - reports/figures/pretrain_dnerf_time.gif:
+          cache: false
+      - reports/tables/pretrain.csv:
+          cache: false
+    metrics:
+      - metrics/pretrain:
           cache: false

@@ -46,14 +46,14 @@ ablate2d:
 
 train_static:
   train:                    # shared by the three variants
-    steps: 2000
+    steps: 1000
     batch_rays: 1024
     lr: 5.0e-4
     lr_final: 5.0e-5
     precision: bf16         # bf16 autocast for the field MLPs; encodings and compositing stay fp32
     seed: 0
     log_every: 25
-    eval_every: 500
+    eval_every: 250
     eval_views: 2
     checkpoint_every: 250
     chunk: 8192
@@ -66,5 +66,31 @@ train_static:
 eval_static:
   chunk: 8192
   max_views: 0              # 0 = every test view
+  gif_frames: 24
+  gif_resolution: 100
+
+pretrain:
+  train:                    # shared by T-NeRF and D-NeRF (the report pretrained both "to 50k" steps)
+    steps: 1500
+    batch_rays: 1024
+    lr: 5.0e-4
+    lr_final: 5.0e-5
+    precision: bf16
+    seed: 0
+    log_every: 25
+    eval_every: 250
+    eval_views: 2
+    checkpoint_every: 250
+    chunk: 8192
+    one_time_per_batch: false   # true: every batch from one frame, as the official D-NeRF code does
+  models:
+    tnerf: {field: tnerf, depth: 4, width: 128, skips: [], xyz_freqs: 10, dir_freqs: 4, time_freqs: 6,
+            n_coarse: 32, n_fine: 32}
+    dnerf: {field: dnerf, depth: 4, width: 128, skips: [], xyz_freqs: 10, dir_freqs: 4, time_freqs: 10,
+            deform_depth: 4, deform_width: 64, n_coarse: 32, n_fine: 32}
+
+eval_pretrain:
+  chunk: 8192
+  max_views: 0
   gif_frames: 24
   gif_resolution: 100

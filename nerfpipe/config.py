@@ -344,3 +344,14 @@ class EvalConfig:
     max_views: int = spec(0, lo=0)                # 0 = every test view
     gif_frames: int = spec(24, lo=0, hi=360)      # turntable / time-sweep GIF frames; 0 = none
     gif_resolution: int = spec(100, lo=8, hi=800)
+
+
+@dataclass(frozen=True)
+class PretrainConfig:
+    """pretrain: dynamic models trained on data/scenes/dynamic ("pretrained for 50,000 iterations" in the report)."""
+    train: NeRFTrainConfig = spec(default_factory=NeRFTrainConfig)
+    models: dict[str, FieldConfig] = spec(default_factory=dict)
+
+    def validate(self, path: str) -> None:
+        if not self.models:
+            raise ConfigError(f"{path}.models: empty; give at least one named model")

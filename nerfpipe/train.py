@@ -289,7 +289,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         count += 1
         if log is not None and (step % train_cfg.log_every == 0 or step == train_cfg.steps):
             mean = running / count
-            log.log(step, loss=float(loss), psnr=metrics.mse_to_psnr(mean), lr=scheduler.get_last_lr()[0])
+            log.log(step, loss=float(loss.detach()), psnr=metrics.mse_to_psnr(mean), lr=scheduler.get_last_lr()[0])
             bar.set_postfix(psnr=f"{metrics.mse_to_psnr(mean):.2f}")
             running, count = 0.0, 0
         if step % train_cfg.eval_every == 0 or step == train_cfg.steps:

@@ -4,10 +4,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from nerfpipe.config import ConfigError, StaticSceneConfig, TrainStaticConfig, load_params, load_section
-from nerfpipe.data.from_config import load_split
-from nerfpipe.train import train_nerf
-from nerfpipe.utils import pick_device
+from nerfpipe.config import StaticSceneConfig, TrainStaticConfig, load_params, load_section
+from nerfpipe.pipeline import pick_member, train_member
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -20,13 +18,9 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     params = load_params(args.params)
     cfg = load_section(TrainStaticConfig, "train_static", params)
-    if args.variant not in cfg.variants:
-        raise ConfigError(f"train_static.variants.{args.variant}: no such variant; defined: {', '.join(cfg.variants)}")
+    field = pick_member(cfg.variants, args.variant, "train_static.variants")
     data_cfg = load_section(StaticSceneConfig, "data.static", params)
-    train = load_split(data_cfg, args.scene, "train")
-    val = load_split(data_cfg, args.scene, "val", max_frames=cfg.train.eval_views)
-    summary = train_nerf(cfg.variants[args.variant], cfg.train, train, val, f"{args.out}/{args.variant}",
-                         log_dir=f"{args.logs}/{args.variant}", device=pick_device())
+    summary = train_member(args.variant, field, cfg.train, data_cfg, args.scene, args.out, args.logs)
     print(f"train_static@{args.variant}: " + json.dumps(summary.__dict__))
 
 

@@ -59,5 +59,5 @@ def test_mlp_parameter_count_and_skip():
 
 def test_sigmoid_head_range():
     mlp = MLP(2, 3, depth=2, width=16, out_activation="sigmoid")
-    y = mlp(torch.randn(100, 2) * 10)
+    y = mlp(torch.randn(100, 2) * 10).detach()
     assert float(y.min()) >= 0.0 and float(y.max()) <= 1.0

@@ -18,7 +18,7 @@ def test_psnr_known_noise():
     assert metrics.psnr(a + 0.1, a) == pytest.approx(20.0, abs=1e-9)
     # +-e random signs: MSE e^2
     rng = np.random.default_rng(1)
-    signs = rng.choice([-1.0, 1.0], size=(32, 32, 3))
+    signs = rng.choice([-1.0, 1.0], size=a.shape)
     assert metrics.psnr(a + 0.03 * signs, a) == pytest.approx(-20 * math.log10(0.03), abs=1e-9)
 
 
