@@ -230,3 +230,24 @@ stages:
     metrics:
       - metrics/pretrain:
           cache: false
+
+  # ------------------------------------------------------------------ the write-up
+  report:
+    cmd: python stages/report.py
+    params:
+      - data.image
+      - data.image_size
+      - data.static.source
+      - data.static.resolution
+      - data.dynamic.source
+      - data.dynamic.resolution
+      - data.dynamic.test_split
+    deps:
+      - stages/report.py
+      - nerfpipe/report.py
+      - reports/tables/ablation2d.csv
+      - reports/tables/static.csv
+      - reports/tables/pretrain.csv
+    outs:
+      - reports/report.md:
+          cache: false

@@ -46,16 +46,16 @@ ablate2d:
 
 train_static:
   train:                    # shared by the three variants
-    steps: 1000
+    steps: 800
     batch_rays: 1024
-    lr: 5.0e-4
-    lr_final: 5.0e-5
+    lr: 2.0e-3        # 4x NeRF's 5e-4: +5 dB after 400 steps on the default scene (5e-3 is close to diverging)
+    lr_final: 2.0e-4
     precision: bf16         # bf16 autocast for the field MLPs; encodings and compositing stay fp32
     seed: 0
     log_every: 25
-    eval_every: 250
+    eval_every: 200
     eval_views: 2
-    checkpoint_every: 250
+    checkpoint_every: 200
     chunk: 8192
   variants:                 # CPU defaults; the report's exact 5D NeRF: depth 8, width 256, skips [4],
                             # n_coarse 64, n_fine 128, fine_network true (see README)
@@ -71,16 +71,16 @@ eval_static:
 
 pretrain:
   train:                    # shared by T-NeRF and D-NeRF (the report pretrained both "to 50k" steps)
-    steps: 1500
+    steps: 1200
     batch_rays: 1024
-    lr: 5.0e-4
-    lr_final: 5.0e-5
+    lr: 1.0e-3        # D-NeRF learnt faster at 1e-3 than at 5e-4 or 3e-3 in a 300-step sweep
+    lr_final: 1.0e-4
     precision: bf16
     seed: 0
     log_every: 25
-    eval_every: 250
+    eval_every: 300
     eval_views: 2
-    checkpoint_every: 250
+    checkpoint_every: 300
     chunk: 8192
     one_time_per_batch: false   # true: every batch from one frame, as the official D-NeRF code does
   models:

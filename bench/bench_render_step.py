@@ -17,18 +17,19 @@ from nerfpipe.fields import make_field
 from nerfpipe.render import render_rays
 from nerfpipe.utils import pick_device
 
-SIZES = {  # name: (depth, width, rays, n_coarse, n_fine)
-    "cpu": (4, 128, 1024, 64, 0),
-    "cpu_hier": (4, 128, 1024, 64, 64),
-    "report": (8, 256, 1024, 64, 128),
+SIZES = {  # name: (depth, width, rays, n_coarse, n_fine, separate fine network)
+    "cpu": (4, 128, 1024, 64, 0, False),
+    "default": (4, 128, 1024, 32, 32, False),   # params.yaml's CPU default: fine pass through the coarse network
+    "cpu_hier": (4, 128, 1024, 64, 64, True),
+    "report": (8, 256, 1024, 64, 128, True),
 }
 
 
 def bench(size: str, precision: str, steps: int, device: torch.device) -> float:
-    depth, width, n_rays, n_coarse, n_fine = SIZES[size]
+    depth, width, n_rays, n_coarse, n_fine, separate_fine = SIZES[size]
     torch.manual_seed(0)
     coarse = make_field("nerf5d", depth=depth, width=width).to(device)
-    fine = make_field("nerf5d", depth=depth, width=width).to(device) if n_fine > 0 else None
+    fine = make_field("nerf5d", depth=depth, width=width).to(device) if separate_fine else None
     params = list(coarse.parameters()) + (list(fine.parameters()) if fine is not None else [])
     opt = torch.optim.Adam(params, lr=5e-4)
     g = torch.Generator(device=device).manual_seed(0)
@@ -71,7 +72,7 @@ def main() -> None:
     print(f"device={device} torch={torch.__version__} threads={torch.get_num_threads()} steps={args.steps}")
     print(f"{'size':<9} {'net':<6} {'rays':>5} {'samples':>8} {'precision':<9} {'ms/step':>9}")
     for size in args.sizes:
-        depth, width, n_rays, n_coarse, n_fine = SIZES[size]
+        depth, width, n_rays, n_coarse, n_fine, _ = SIZES[size]
         for precision in args.precisions:
             ms = bench(size, precision, args.steps, device)
             print(f"{size:<9} {depth}x{width:<4} {n_rays:>5} {f'{n_coarse}+{n_fine}':>8} {precision:<9} {ms:>9.1f}",

@@ -7,6 +7,7 @@ killed run resumes from.
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +28,8 @@ from .tracking import StepLog
 from .utils import atomic_torch_save, progress_bar, seed_everything, write_json
 
 CHECKPOINT = "checkpoint.pt"
+# Simulates a kill right after the checkpoint of this step is written (tests of `dvc repro` resuming).
+STOP_AFTER_STEP_ENV = "NERFPIPE_STOP_AFTER_STEP"
 
 
 # ------------------------------------------------------------------------------------------------- fields
@@ -296,6 +299,8 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
             final_val = evaluate(step, train_seconds)
         if step % train_cfg.checkpoint_every == 0 or step == train_cfg.steps:
             save(step, train_seconds)
+            if os.environ.get(STOP_AFTER_STEP_ENV) and step >= int(os.environ[STOP_AFTER_STEP_ENV]):
+                raise SystemExit(f"stopped after the checkpoint of step {step} ({STOP_AFTER_STEP_ENV})")
         bar.update(1)
     bar.close()
     if math.isnan(final_val):  # resumed from a checkpoint of the last step: the curve has its row already

@@ -17,19 +17,19 @@ def shared_datasets() -> Path:
     return SHARED_DATASETS
 
 
+def _tiny_scene(base: Path, dynamic: bool) -> Path:
+    from nerfpipe.scenes.writer import write_procedural_scene
+    out = base / ("dynamic" if dynamic else "static")
+    write_procedural_scene(out, dynamic=dynamic, resolution=24, n_train=30 if dynamic else 24, n_val=2,
+                           n_test=3 if dynamic else 2, seed=int(dynamic), supersample=1, progress=False)
+    return out
+
+
 @pytest.fixture(scope="session")
 def tiny_static_scene(tmp_path_factory) -> Path:
-    from nerfpipe.scenes.writer import write_procedural_scene
-    out = tmp_path_factory.mktemp("scenes") / "static"
-    write_procedural_scene(out, dynamic=False, resolution=24, n_train=24, n_val=2, n_test=2, seed=0,
-                           supersample=1, progress=False)
-    return out
+    return _tiny_scene(tmp_path_factory.mktemp("scenes"), dynamic=False)
 
 
 @pytest.fixture(scope="session")
 def tiny_dynamic_scene(tmp_path_factory) -> Path:
-    from nerfpipe.scenes.writer import write_procedural_scene
-    out = tmp_path_factory.mktemp("scenes") / "dynamic"
-    write_procedural_scene(out, dynamic=True, resolution=24, n_train=30, n_val=2, n_test=3, seed=1,
-                           supersample=1, progress=False)
-    return out
+    return _tiny_scene(tmp_path_factory.mktemp("scenes"), dynamic=True)

@@ -2,31 +2,18 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import yaml
 
+from nerfpipe.workspace import copy_workspace
 from tests.conftest import REPO
-
-# what a fresh clone has, minus generated and cached things
-_SKIP = {".git", ".venv", "data", "runs", "logs", "checkpoints", "metrics", "reports", ".pytest_cache", "__pycache__"}
 
 
 def copy_repo(dest: Path) -> Path:
-    dest.mkdir(parents=True, exist_ok=True)
-    for item in REPO.iterdir():
-        if item.name in _SKIP or item.name.endswith(".egg-info"):
-            continue
-        if item.is_dir():
-            shutil.copytree(item, dest / item.name, ignore=shutil.ignore_patterns("__pycache__", "tmp", "cache"))
-        else:
-            shutil.copy2(item, dest / item.name)
-    (dest / "dvc.lock").unlink(missing_ok=True)
-    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
-    return dest
+    return copy_workspace(REPO, dest)
 
 
 def env_for(repo: Path) -> dict:
@@ -38,8 +25,8 @@ def env_for(repo: Path) -> dict:
     return env
 
 
-def dvc(repo: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    proc = subprocess.run([sys.executable, "-m", "dvc", *args], cwd=repo, env=env_for(repo),
+def dvc(repo: Path, *args: str, check: bool = True, env: dict | None = None) -> subprocess.CompletedProcess:
+    proc = subprocess.run([sys.executable, "-m", "dvc", *args], cwd=repo, env={**env_for(repo), **(env or {})},
                           capture_output=True, text=True)
     if check and proc.returncode != 0:
         raise AssertionError(f"dvc {' '.join(args)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")

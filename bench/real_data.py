@@ -1,0 +1,86 @@
+"""Run the pipeline on the real data in ../shared/datasets, in a temporary copy of the repo, through params only.
+
+    python -m bench.real_data lego --steps 6000 --resolution 200   # nerf_synthetic/lego, static nerf5d
+    python -m bench.real_data dnerf_lego --steps 2500 --resolution 100   # dnerf/lego (val as test), T-NeRF and D-NeRF
+
+It edits a copy's params.yaml exactly as a user would (data.static/dynamic.source pointing at the real scene),
+runs `dvc repro` of the evaluation stage, and prints the metrics JSON (and where the copy is). Asserts nothing.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+from nerfpipe.workspace import copy_workspace
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
+def profile(name: str, args) -> tuple[dict, list[str]]:
+    field = dict(depth=args.depth, width=args.width, skips=[], xyz_freqs=10, dir_freqs=4,
+                 n_coarse=args.n_coarse, n_fine=args.n_fine)
+    train = dict(steps=args.steps, batch_rays=1024, lr=args.lr, lr_final=args.lr / 10, precision="bf16",
+                 eval_every=max(args.steps // 6, 1), eval_views=2, checkpoint_every=max(args.steps // 10, 1))
+    ev = dict(max_views=args.max_views, gif_frames=24, gif_resolution=min(args.resolution, 100))
+    if name == "lego":
+        return ({"data.static": dict(source=str(SHARED / "nerf_synthetic/lego"), resolution=args.resolution,
+                                     test_split="test"),
+                 "train_static.train": train, "train_static.variants": {"nerf5d": {"field": "nerf5d", **field}},
+                 "eval_static": ev}, ["eval_static"])
+    if name == "dnerf_lego":
+        return ({"data.dynamic": dict(source=str(SHARED / "dnerf/lego"), resolution=args.resolution,
+                                      test_split="val"),
+                 "pretrain.train": train,
+                 "pretrain.models": {"tnerf": {"field": "tnerf", **field, "time_freqs": 6},
+                                     "dnerf": {"field": "dnerf", **field, "time_freqs": 10, "deform_depth": args.depth,
+                                               "deform_width": 64}},
+                 "eval_pretrain": ev}, ["eval_pretrain"])
+    raise SystemExit(f"unknown profile {name!r}; allowed: lego, dnerf_lego")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("profile", choices=["lego", "dnerf_lego"])
+    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--resolution", type=int, default=200)
+    ap.add_argument("--depth", type=int, default=4)
+    ap.add_argument("--width", type=int, default=128)
+    ap.add_argument("--n-coarse", type=int, default=32)
+    ap.add_argument("--n-fine", type=int, default=64)
+    ap.add_argument("--lr", type=float, default=5e-4)
+    ap.add_argument("--max-views", type=int, default=25, help="test views to score (0 = all)")
+    ap.add_argument("--workdir", default=None, help="keep the copy here instead of a temporary folder")
+    args = ap.parse_args()
+    if not SHARED.is_dir():
+        raise SystemExit(f"real datasets not found at {SHARED}")
+    overrides, targets = profile(args.profile, args)
+    work = Path(args.workdir or tempfile.mkdtemp(prefix=f"nerfpipe_{args.profile}_")) / "repo"
+    copy_workspace(REPO, work)
+    params = yaml.safe_load((work / "params.yaml").read_text())
+    for key, value in overrides.items():
+        node = params
+        *parents, leaf = key.split(".")
+        for p in parents:
+            node = node[p]
+        node[leaf] = {**node[leaf], **value} if isinstance(value, dict) and leaf in ("static", "dynamic", "train") else value
+    (work / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+           "PYTHONPATH": str(work), "DVC_NO_ANALYTICS": "1"}
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "dvc", "repro", *targets], cwd=work, env=env, check=True)
+    wall = time.perf_counter() - t0
+    stage = "static" if args.profile == "lego" else "pretrain"
+    out = {p.stem: json.loads(p.read_text()) for p in sorted((work / "metrics" / stage).glob("*.json"))}
+    print(json.dumps({"profile": args.profile, "args": vars(args), "wall_seconds": wall, "metrics": out}, indent=2))
+    print(f"outputs in {work}")
+
+
+if __name__ == "__main__":
+    main()
