@@ -48,8 +48,8 @@ train_static:
   train:                    # shared by the three variants
     steps: 800
     batch_rays: 1024
-    lr: 2.0e-3        # 4x NeRF's 5e-4: +5 dB after 400 steps on the default scene (5e-3 is close to diverging)
-    lr_final: 2.0e-4
+    lr: 1.0e-3        # 2x NeRF's 5e-4 (a 400-step sweep: 5e-4 11.3 dB, 2e-3 16.8 dB; at 2e-3 nerf3d died: all-zero density)
+    lr_final: 1.0e-4
     precision: bf16         # bf16 autocast for the field MLPs; encodings and compositing stay fp32
     seed: 0
     log_every: 25

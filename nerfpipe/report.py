@@ -37,8 +37,18 @@ def markdown_table(df: pd.DataFrame, columns: list[str], digits: dict[str, int] 
     return "\n".join(lines)
 
 
+# Differences below this are within run-to-run noise of these short trainings: called a tie, not a win.
+TIE_DB = 0.1
+
+
 def _verdict(ok: bool) -> str:
     return "holds" if ok else "does NOT hold"
+
+
+def _compare(gain_db: float, better: str, worse: str) -> str:
+    if abs(gain_db) < TIE_DB:
+        return f"no measurable difference (|{gain_db:+.2f}| dB < {TIE_DB} dB)"
+    return f"{better if gain_db > 0 else worse} ({gain_db:+.2f} dB)"
 
 
 def _ablation_section(path: Path) -> list[str]:
@@ -94,8 +104,11 @@ def _static_section(path: Path) -> list[str]:
                 f"- PE matters most: 5D with PE vs without PE: {pe_gain:+.2f} dB; 5D vs 3D (directions): "
                 f"{dir_gain:+.2f} dB — {_verdict(pe_gain > abs(dir_gain))}.",
                 f"- Directions: the default scene has a glossy (Blinn-Phong) dome, so view dependence exists; "
-                f"dropping the direction input changes test PSNR by {-dir_gain:+.2f} dB "
-                f"({'directions help' if dir_gain > 0 else 'directions do not help at this budget'}).", ""]
+                f"5D vs 3D: " + _compare(dir_gain, "directions help", "directions hurt") + ".", ""]
+    if "steps" in t:
+        out += [f"All variants trained {int(t['steps'].min())}-{int(t['steps'].max())} steps "
+                f"({t['train_seconds'].min():.0f}-{t['train_seconds'].max():.0f} s each): far from converged, so the "
+                f"absolute PSNRs are low; the comparisons are at equal budget.", ""]
     out += ["![training curves](figures/static_curves.png)", "", "![test view](figures/static_views.png)", "",
             "![speed vs accuracy](figures/static_speed_accuracy.png)", "",
             "Turntable of the best variant: [static_turntable.gif](figures/static_turntable.gif)", ""]
@@ -115,12 +128,13 @@ def _dynamic_section(path: Path) -> list[str]:
         lines = []
         for col, label in (("psnr", "whole frames"), ("psnr_moving", "moving pixels"), ("psnr_static", "static pixels")):
             if col in by and not (math.isnan(by.loc["tnerf", col]) or math.isnan(by.loc["dnerf", col])):
-                win = "T-NeRF" if by.loc["tnerf", col] > by.loc["dnerf", col] else "D-NeRF"
+                gain = by.loc["tnerf", col] - by.loc["dnerf", col]
                 lines.append(f"- {label}: T-NeRF {by.loc['tnerf', col]:.2f} dB, D-NeRF {by.loc['dnerf', col]:.2f} dB "
-                             f"— {win} wins.")
-        tn_better = by.loc["tnerf", "psnr"] > by.loc["dnerf", "psnr"]
+                             f"— " + _compare(gain, "T-NeRF wins", "D-NeRF wins") + ".")
+        gain = by.loc["tnerf", "psnr"] - by.loc["dnerf", "psnr"]
+        verdict = "tie at this budget" if abs(gain) < TIE_DB else _verdict(gain > 0)
         out += ["Which model wins where (moving/static from the procedural scene's ground-truth masks):", "", *lines, "",
-                f"The report found T-NeRF better than D-NeRF on lego: {_verdict(tn_better)} here.", ""]
+                f"The report found T-NeRF better than D-NeRF on lego: {verdict} here ({gain:+.2f} dB).", ""]
     out += ["![training curves](figures/pretrain_curves.png)", "", "![test frame](figures/pretrain_views.png)", "",
             "![speed vs accuracy](figures/pretrain_speed_accuracy.png)", "",
             "Time sweeps from a fixed camera: [T-NeRF](figures/pretrain_tnerf_time.gif), "

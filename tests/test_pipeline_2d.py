@@ -44,7 +44,7 @@ def test_ablate2d_pipeline(tmp_path):
     assert ran_stages(again.stdout) == []
 
     edit_params(repo, lambda p: p["ablate2d"]["configs"]["nope"].update(width=32))
-    status = dvc(repo, "status", "--json")
+    status = dvc(repo, "status", "table2d", "--with-deps", "--json")
     assert set(json.loads(status.stdout)) == {"ablate2d@nope", "table2d"}
     third = dvc(repo, "repro", "table2d")
     assert set(ran_stages(third.stdout)) == {"ablate2d@nope", "table2d"}

@@ -42,7 +42,7 @@ def test_nerf_pipeline_resume_and_granular_params(tmp_path):
 
     full = dvc(repo, "repro", "eval_static", "eval_pretrain")
     assert "resuming from runs/static/nerf5d/checkpoint.pt at step 4" in full.stdout
-    assert set(ran_stages(full.stdout)) >= {"make_static_scene", "make_dynamic_scene", "train_static@nerf5d",
+    assert set(ran_stages(full.stdout)) >= {"make_dynamic_scene", "train_static@nerf5d",
                                             "train_static@nerf3d", "train_static@nerf5d_nope", "eval_static",
                                             "pretrain@tnerf", "pretrain@dnerf", "eval_pretrain"}
     for name in ("nerf5d", "nerf3d", "nerf5d_nope"):
@@ -59,7 +59,8 @@ def test_nerf_pipeline_resume_and_granular_params(tmp_path):
     assert "nerf5d.json" in json.dumps(shown) and "dnerf.json" in json.dumps(shown)
 
     edit_params(repo, lambda p: p["train_static"]["variants"]["nerf3d"].update(width=12))
-    assert set(json.loads(dvc(repo, "status", "--json").stdout)) == {"train_static@nerf3d", "eval_static"}
+    assert set(json.loads(dvc(repo, "status", "eval_static", "eval_pretrain", "--with-deps", "--json").stdout)) == {
+        "train_static@nerf3d", "eval_static"}
     edit_params(repo, lambda p: p["pretrain"]["models"]["dnerf"].update(deform_width=12))
-    assert set(json.loads(dvc(repo, "status", "--json").stdout)) == {"train_static@nerf3d", "eval_static",
-                                                                      "pretrain@dnerf", "eval_pretrain"}
+    assert set(json.loads(dvc(repo, "status", "eval_static", "eval_pretrain", "--with-deps", "--json").stdout)) == {
+        "train_static@nerf3d", "eval_static", "pretrain@dnerf", "eval_pretrain"}

@@ -26,8 +26,17 @@ def test_report_states_which_findings_hold(tmp_path):
     assert "More width is better (64 < 256 < 1024 at 4 layers): w64 18.00 < w256 24.00 < l4 30.00 dB — holds." in text
     assert "no-PE has 17.00 dB — holds." in text
     assert "5D with PE vs without PE: +5.00 dB; 5D vs 3D (directions): +0.50 dB — holds." in text
-    assert "- moving pixels: T-NeRF 15.00 dB, D-NeRF 16.00 dB — D-NeRF wins." in text
-    assert "The report found T-NeRF better than D-NeRF on lego: holds here." in text
+    assert "- moving pixels: T-NeRF 15.00 dB, D-NeRF 16.00 dB — D-NeRF wins (-1.00 dB)." in text
+    assert "The report found T-NeRF better than D-NeRF on lego: holds here (+1.00 dB)." in text
+    assert "5D vs 3D: directions help (+0.50 dB)." in text
+
+
+def test_small_differences_are_ties(tmp_path):
+    _write(tmp_path, "pretrain.csv", [dict(name="tnerf", field="tnerf", psnr=17.00, ssim=0.5, params=1),
+                                      dict(name="dnerf", field="dnerf", psnr=17.04, ssim=0.5, params=1)])
+    text = build_report(tmp_path, {})
+    assert "- whole frames: T-NeRF 17.00 dB, D-NeRF 17.04 dB — no measurable difference" in text
+    assert "tie at this budget here (-0.04 dB)" in text
 
 
 def test_missing_tables_are_said_not_invented(tmp_path):
