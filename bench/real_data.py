@@ -1,6 +1,6 @@
 """Run the pipeline on the real data in ../shared/datasets, in a temporary copy of the repo, through params only.
 
-    python -m bench.real_data lego --steps 6000 --resolution 200   # nerf_synthetic/lego, static nerf5d
+    python -m bench.real_data lego --steps 12000 --resolution 200 --lr 4e-3 --n-coarse 128   # static nerf5d
     python -m bench.real_data dnerf_lego --steps 2500 --resolution 100   # dnerf/lego (val as test), T-NeRF and D-NeRF
 
 It edits a copy's params.yaml exactly as a user would (data.static/dynamic.source pointing at the real scene),
@@ -25,8 +25,9 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
 def profile(name: str, args) -> tuple[dict, list[str]]:
     field = dict(depth=args.depth, width=args.width, skips=[], xyz_freqs=10, dir_freqs=4,
-                 n_coarse=args.n_coarse, n_fine=args.n_fine)
-    train = dict(steps=args.steps, batch_rays=1024, lr=args.lr, lr_final=args.lr / 10, precision="bf16",
+                 n_coarse=args.n_coarse, n_fine=0 if args.sampler == "occupancy" else args.n_fine,
+                 sampler=args.sampler)
+    train = dict(steps=args.steps, batch_rays=args.batch_rays, lr=args.lr, lr_final=args.lr / 10, precision="bf16",
                  eval_every=max(args.steps // 6, 1), eval_views=2, checkpoint_every=max(args.steps // 10, 1))
     ev = dict(max_views=args.max_views, gif_frames=24, gif_resolution=min(args.resolution, 100))
     if name == "lego":
@@ -55,6 +56,9 @@ def main() -> None:
     ap.add_argument("--n-coarse", type=int, default=32)
     ap.add_argument("--n-fine", type=int, default=64)
     ap.add_argument("--lr", type=float, default=5e-4)
+    ap.add_argument("--batch-rays", type=int, default=1024)
+    ap.add_argument("--sampler", choices=["hierarchical", "occupancy"], default="occupancy",
+                    help="occupancy: n_coarse samples over the scene box, empty cells skipped; n_fine is ignored")
     ap.add_argument("--max-views", type=int, default=25, help="test views to score (0 = all)")
     ap.add_argument("--workdir", default=None, help="keep the copy here instead of a temporary folder")
     args = ap.parse_args()

@@ -284,6 +284,7 @@ class DynamicSceneConfig:
 # --------------------------------------------------------------------------------------------------
 
 FieldKind = Literal["nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf"]
+RaySampling = Literal["hierarchical", "occupancy"]
 
 
 @dataclass(frozen=True)
@@ -302,10 +303,19 @@ class FieldConfig:
     n_coarse: int = spec(64, lo=2, hi=1024)      # stratified samples per ray
     n_fine: int = spec(0, lo=0, hi=1024)         # hierarchical (importance) samples per ray; 0 = coarse only
     fine_network: bool = False                   # a separate fine network (NeRF) or the coarse one reused
+    # hierarchical: NeRF's stratified + importance samples over [near, far]. occupancy: n_coarse stratified samples
+    # over the ray's chord through the scene box, of which only those in occupied grid cells reach the network.
+    sampler: RaySampling = "hierarchical"
+    scene_bound: float = spec(1.5, lo=0.0, lo_open=True, hi=100.0)   # occupancy: the box [-b, b]^3 holding the scene
+    grid_resolution: int = spec(64, lo=2, hi=512)                    # occupancy: cells per box side
+    grid_threshold: float = spec(0.01, lo=0.0, hi=1.0)               # occupancy: a cell is kept above this opacity
 
     def validate(self, path: str) -> None:
         if self.fine_network and self.n_fine == 0:
             raise ConfigError(f"{path}.fine_network: true needs n_fine > 0 (got n_fine: 0)")
+        if self.sampler == "occupancy" and (self.n_fine > 0 or self.fine_network):
+            raise ConfigError(f"{path}.sampler: 'occupancy' replaces the hierarchical pass; set n_fine: 0 and "
+                              f"fine_network: false (got n_fine: {self.n_fine}, fine_network: {self.fine_network})")
 
 
 @dataclass(frozen=True)
@@ -322,6 +332,7 @@ class NeRFTrainConfig:
     checkpoint_every: int = spec(250, lo=1)
     chunk: int = spec(8192, lo=64, hi=1 << 22)    # rays per chunk when rendering whole images
     one_time_per_batch: bool = False              # dynamic only: all rays of a batch from one frame (official D-NeRF)
+    grid_update_every: int = spec(16, lo=1)       # sampler occupancy: re-estimate the grid from the field this often
 
 
 @dataclass(frozen=True)

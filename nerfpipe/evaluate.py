@@ -33,7 +33,7 @@ def evaluate_run(run_dir: str | Path, test: SceneData, device: torch.device, *, 
     idx = list(range(len(test) if max_views == 0 else min(max_views, len(test))))
     t0 = time.perf_counter()
     views = render_views(coarse, fine, meta["field_config"], test, device, precision=precision, chunk=chunk,
-                         indices=idx, white_background=test.white_background)
+                         indices=idx, white_background=test.white_background, grid=meta["grid"])
     render_seconds = time.perf_counter() - t0
     gt = test.images[idx]
     per_view = [metrics.psnr(p, g) for p, g in zip(views["rgb"], gt)]
@@ -49,7 +49,8 @@ def evaluate_run(run_dir: str | Path, test: SceneData, device: torch.device, *, 
             result[f"psnr_{name}"] = metrics.mse_to_psnr(float(np.mean(err ** 2))) if err.size else math.nan
             result[f"ssim_{name}"] = float(np.nanmean([metrics.ssim(p, g, mask=m) for p, g, m in zip(views["rgb"], gt, sel)]))
     summary = read_json(Path(run_dir) / "train_summary.json")
-    result.update(train_seconds=summary["train_seconds"], ms_per_step=summary["ms_per_step"], steps=summary["steps"])
+    result.update(train_seconds=summary["train_seconds"], ms_per_step=summary["ms_per_step"], steps=summary["steps"],
+                  samples_per_ray=summary.get("samples_per_ray", math.nan), sampler=meta["field_config"].sampler)
     return result, views
 
 
@@ -139,7 +140,8 @@ def render_gif(run_dir: str | Path, reference: SceneData, out: str | Path, *, de
         t = None if times is None else float(times[k])
         res = render_image(o.to(device), d.to(device), near=reference.near, far=reference.far, coarse=coarse,
                            fine=fine, times=t, n_coarse=cfg.n_coarse, n_fine=cfg.n_fine, perturb=False,
-                           white_background=reference.white_background, precision=precision, chunk=chunk)
+                           white_background=reference.white_background, precision=precision, chunk=chunk,
+                           grid=meta["grid"])
         images.append(to_uint8(res["rgb"].float().cpu().numpy()))
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     imageio.mimsave(out, images, duration=1.0 / fps, loop=0)

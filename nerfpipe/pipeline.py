@@ -12,8 +12,8 @@ from .data.from_config import load_split
 from .train import TrainSummary, train_nerf
 from .utils import pick_device, write_json
 
-METRIC_COLUMNS = ["field", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static",
-                  "psnr_min_view", "params", "train_seconds", "ms_per_step", "steps", "render_seconds_per_view",
+METRIC_COLUMNS = ["field", "sampler", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static",
+                  "psnr_min_view", "params", "train_seconds", "ms_per_step", "samples_per_ray", "steps", "render_seconds_per_view",
                   "views"]
 
 

@@ -94,9 +94,10 @@ def _static_section(path: Path) -> list[str]:
     t = pd.read_csv(path)
     by = t.set_index("name")["psnr"]
     out = ["## 2. Static NeRF (report Sec. 3)", "",
-           markdown_table(t, ["name", "field", "psnr", "ssim", "psnr_min_view", "params", "steps", "train_seconds",
-                              "ms_per_step", "render_seconds_per_view"],
-                          {"ssim": 4, "train_seconds": 0, "ms_per_step": 0, "render_seconds_per_view": 2}), ""]
+           markdown_table(t, ["name", "field", "sampler", "psnr", "ssim", "psnr_min_view", "params", "steps",
+                              "train_seconds", "ms_per_step", "samples_per_ray", "render_seconds_per_view"],
+                          {"ssim": 4, "train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1,
+                           "render_seconds_per_view": 2}), ""]
     if {"nerf5d", "nerf5d_nope", "nerf3d"} <= set(by.index):
         pe_gain = by["nerf5d"] - by["nerf5d_nope"]
         dir_gain = by["nerf5d"] - by["nerf3d"]
@@ -105,6 +106,7 @@ def _static_section(path: Path) -> list[str]:
                 f"{dir_gain:+.2f} dB — {_verdict(pe_gain > abs(dir_gain))}.",
                 f"- Directions: the default scene has a glossy (Blinn-Phong) dome, so view dependence exists; "
                 f"5D vs 3D: " + _compare(dir_gain, "directions help", "directions hurt") + ".", ""]
+    out += _sampler_findings(t)
     if "steps" in t:
         out += [f"All variants trained {int(t['steps'].min())}-{int(t['steps'].max())} steps "
                 f"({t['train_seconds'].min():.0f}-{t['train_seconds'].max():.0f} s each): far from converged, so the "
@@ -115,14 +117,35 @@ def _static_section(path: Path) -> list[str]:
     return out
 
 
+def _sampler_findings(t: pd.DataFrame) -> list[str]:
+    """Occupancy-grid vs hierarchical sampling of the same field (variants differing only in the sampler)."""
+    if "sampler" not in t or t["sampler"].nunique() < 2:
+        return []
+    out = ["Ray sampling, occupancy grid (empty-space skipping) vs the report's stratified + hierarchical:", ""]
+    occ, hier = t[t["sampler"] == "occupancy"], t[t["sampler"] == "hierarchical"]
+    for _, h in hier.iterrows():
+        same = occ[occ["field"] == h["field"]]
+        if same.empty:
+            continue
+        o = same.iloc[0]
+        out.append(f"- `{o['name']}` (occupancy) vs `{h['name']}` (hierarchical), same field and steps: "
+                   f"{o['psnr']:.2f} vs {h['psnr']:.2f} dB ({o['psnr'] - h['psnr']:+.2f} dB), "
+                   f"{o['train_seconds']:.0f} vs {h['train_seconds']:.0f} s of training "
+                   f"({h['train_seconds'] / o['train_seconds']:.1f}x faster), "
+                   f"{o['samples_per_ray']:.1f} vs {h['samples_per_ray']:.0f} network queries per ray, "
+                   f"{o['render_seconds_per_view']:.2f} vs {h['render_seconds_per_view']:.2f} s per rendered view.")
+    return out + [""]
+
+
 def _dynamic_section(path: Path) -> list[str]:
     if not path.is_file():
         return ["_Dynamic pretrain table not found._"]
     t = pd.read_csv(path)
     out = ["## 3. Dynamic NeRF pretraining: T-NeRF and D-NeRF (report Sec. 4)", "",
-           markdown_table(t, ["name", "field", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving",
-                              "ssim_static", "params", "steps", "train_seconds", "ms_per_step"],
-                          {"ssim": 4, "ssim_moving": 4, "ssim_static": 4, "train_seconds": 0, "ms_per_step": 0}), ""]
+           markdown_table(t, ["name", "field", "sampler", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving",
+                              "ssim_static", "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray"],
+                          {"ssim": 4, "ssim_moving": 4, "ssim_static": 4, "train_seconds": 0, "ms_per_step": 0,
+                           "samples_per_ray": 1}), ""]
     by = t.set_index("name")
     if {"tnerf", "dnerf"} <= set(by.index):
         lines = []

@@ -23,9 +23,9 @@ from .fields import make_field
 from .image2d import fingerprint
 from .mlp import count_parameters
 from .rays import get_rays
-from .render import render_image, render_rays
+from .render import OccupancyGrid, grid_density_fn, render_image, render_rays
 from .tracking import StepLog
-from .utils import atomic_torch_save, progress_bar, seed_everything, write_json
+from .utils import atomic_torch_save, autocast, progress_bar, seed_everything, write_json
 
 CHECKPOINT = "checkpoint.pt"
 # Simulates a kill right after the checkpoint of this step is written (tests of `dvc repro` resuming).
@@ -51,6 +51,13 @@ def build_fields(cfg: FieldConfig, device: torch.device) -> tuple[nn.Module, nn.
     coarse = make_field(cfg.field, **field_kwargs(cfg)).to(device)
     fine = make_field(cfg.field, **field_kwargs(cfg)).to(device) if cfg.fine_network else None
     return coarse, fine
+
+
+def build_grid(cfg: FieldConfig, device: torch.device) -> OccupancyGrid | None:
+    """The occupancy grid of ``sampler: occupancy`` (fully occupied until its first update), else None."""
+    if cfg.sampler != "occupancy":
+        return None
+    return OccupancyGrid(cfg.scene_bound, cfg.grid_resolution, cfg.grid_threshold).to(device)
 
 
 # ------------------------------------------------------------------------------------------------- rays
@@ -123,7 +130,8 @@ class RaySampler:
 
 @torch.no_grad()
 def render_views(coarse: nn.Module, fine: nn.Module | None, cfg: FieldConfig, data: SceneData, device: torch.device,
-                 *, precision: str, chunk: int, indices=None, white_background: bool = True) -> dict[str, np.ndarray]:
+                 *, precision: str, chunk: int, indices=None, white_background: bool = True,
+                 grid: OccupancyGrid | None = None) -> dict[str, np.ndarray]:
     """Render frames of ``data`` (all, or ``indices``): rgb (N, H, W, 3), depth and acc (N, H, W), in numpy."""
     was_training = coarse.training
     coarse.eval()
@@ -136,7 +144,7 @@ def render_views(coarse: nn.Module, fine: nn.Module | None, cfg: FieldConfig, da
         t = None if data.times is None else float(data.times[i])
         res = render_image(rays_o[i], rays_d[i], near=data.near, far=data.far, coarse=coarse, fine=fine, times=t,
                            n_coarse=cfg.n_coarse, n_fine=cfg.n_fine, perturb=False,
-                           white_background=white_background, precision=precision, chunk=chunk)
+                           white_background=white_background, precision=precision, chunk=chunk, grid=grid)
         for k in out:
             out[k].append(res[k].float().cpu().numpy())
     coarse.train(was_training)
@@ -155,6 +163,14 @@ class TrainSummary:
     params: int
     final_val_psnr: float
     resumed_from: int
+    samples_per_ray: float      # network queries per ray, mean over all steps
+
+
+def evaluated_samples_per_ray(out: dict, cfg: FieldConfig) -> float:
+    """Network queries per ray in one render_rays call: the cost measure behind ms/step."""
+    if "samples_per_ray" in out["coarse"]:
+        return float(out["coarse"]["samples_per_ray"].float().mean())
+    return float(cfg.n_coarse + (cfg.n_coarse + cfg.n_fine if cfg.n_fine > 0 else 0))
 
 
 def _all_finite(modules) -> bool:
@@ -162,7 +178,8 @@ def _all_finite(modules) -> bool:
 
 
 def load_fields(run_dir: str | Path, device: torch.device) -> tuple[nn.Module, nn.Module | None, dict]:
-    """The trained fields of a run folder (its checkpoint) and the checkpoint's metadata."""
+    """The trained fields of a run folder (its checkpoint) and the checkpoint's metadata (field_config, step,
+    train_cfg, grid: the occupancy grid or None)."""
     path = Path(run_dir) / CHECKPOINT
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no checkpoint (did the training stage run?)")
@@ -172,7 +189,11 @@ def load_fields(run_dir: str | Path, device: torch.device) -> tuple[nn.Module, n
     coarse.load_state_dict(state["coarse"])
     if fine is not None:
         fine.load_state_dict(state["fine"])
-    return coarse, fine, {"field_config": cfg, "step": state["step"], "train_cfg": state.get("train_config")}
+    grid = build_grid(cfg, device)
+    if grid is not None:
+        grid.load_state_dict(state["grid"])
+    return coarse, fine, {"field_config": cfg, "step": state["step"], "train_cfg": state.get("train_config"),
+                          "grid": grid}
 
 
 def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: SceneData, val_data: SceneData,
@@ -197,11 +218,14 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     generator = seed_everything(train_cfg.seed)
     render_gen = torch.Generator(device=device).manual_seed(train_cfg.seed + 1)
     coarse, fine = build_fields(field_cfg, device)
+    grid = build_grid(field_cfg, device)
     if init_from is not None:
-        src_coarse, src_fine, _ = load_fields(init_from, device)
+        src_coarse, src_fine, src_meta = load_fields(init_from, device)
         coarse.load_state_dict(src_coarse.state_dict())
         if fine is not None and src_fine is not None:
             fine.load_state_dict(src_fine.state_dict())
+        if grid is not None and src_meta["grid"] is not None and src_meta["grid"].resolution == grid.resolution:
+            grid.load_state_dict(src_meta["grid"].state_dict())
     params = [p for m in (coarse, fine) if m is not None for p in m.parameters()]
     optimizer = torch.optim.Adam(params, lr=train_cfg.lr)
     gamma = (train_cfg.lr_final / train_cfg.lr) ** (1.0 / max(train_cfg.steps, 1))
@@ -210,19 +234,22 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     key = fingerprint(field_cfg, train_cfg, str(train_data.root), train_data.images.shape,
                       float(train_data.images[:, ::7, ::7].sum()), extra_fingerprint,
                       None if init_from is None else str(init_from))
-    step, seconds_before = 0, 0.0
+    step, seconds_before, samples_total = 0, 0.0, 0.0
     if ckpt_path.is_file():
         state = torch.load(ckpt_path, map_location=device, weights_only=False)
         if state.get("fingerprint") == key:
             coarse.load_state_dict(state["coarse"])
             if fine is not None:
                 fine.load_state_dict(state["fine"])
+            if grid is not None:
+                grid.load_state_dict(state["grid"])
             optimizer.load_state_dict(state["optimizer"])
             scheduler.load_state_dict(state["scheduler"])
             generator.set_state(state["generator"])
             render_gen.set_state(state["render_generator"])
             torch.set_rng_state(state["torch_rng"])
             step, seconds_before = state["step"], state["train_seconds"]
+            samples_total = state.get("samples_total", 0.0)
             print(f"resuming from {ckpt_path} at step {step}")
     resumed_from = step
 
@@ -230,10 +257,11 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         if not _all_finite((coarse, fine)):
             raise FloatingPointError(f"non-finite weights at step {at_step}; not writing them over {ckpt_path}")
         atomic_torch_save({
-            "fingerprint": key, "step": at_step, "train_seconds": seconds,
+            "fingerprint": key, "step": at_step, "train_seconds": seconds, "samples_total": samples_total,
             "field_config": {**field_cfg.__dict__, "skips": list(field_cfg.skips)},
             "train_config": dict(train_cfg.__dict__),
             "coarse": coarse.state_dict(), "fine": None if fine is None else fine.state_dict(),
+            "grid": None if grid is None else grid.state_dict(),
             "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(),
             "generator": generator.get_state(), "render_generator": render_gen.get_state(),
             "torch_rng": torch.get_rng_state()}, ckpt_path)
@@ -243,13 +271,14 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
                          one_frame_per_batch=train_cfg.one_time_per_batch)
     log = val_log = None
     if log_dir is not None:
-        log = StepLog(Path(log_dir) / "train.tsv", ["loss", "psnr", "lr"], resume_from_step=step)
+        log = StepLog(Path(log_dir) / "train.tsv", ["loss", "psnr", "lr", "samples_per_ray"],
+                      resume_from_step=step)
         val_log = StepLog(Path(log_dir) / "val.tsv", ["psnr", "ssim", "train_seconds"], resume_from_step=step)
     eval_idx = list(range(min(train_cfg.eval_views, len(val_data))))
 
     def evaluate(at_step: int, seconds: float, log_it: bool = True) -> float:
         views = render_views(coarse, fine, field_cfg, val_data, device, precision=train_cfg.precision,
-                             chunk=train_cfg.chunk, indices=eval_idx)
+                             chunk=train_cfg.chunk, indices=eval_idx, grid=grid)
         gt = val_data.images[eval_idx]
         psnr = float(np.mean([metrics.psnr(p, g) for p, g in zip(views["rgb"], gt)]))
         ssim = float(np.mean([metrics.ssim(p, g) for p, g in zip(views["rgb"], gt)]))
@@ -261,17 +290,21 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     if fine is not None:
         fine.train()
     train_seconds = seconds_before
-    running, count = 0.0, 0
+    running, count, samples = 0.0, 0, 0.0
     final_val = math.nan
     bar = progress_bar(train_cfg.steps, f"train {field_cfg.field}", enabled=progress, initial=step, unit="step")
+    density_fn = grid_density_fn(coarse, dynamic, render_gen) if grid is not None else None
     while step < train_cfg.steps:
         t0 = time.perf_counter()
+        if grid is not None and step % train_cfg.grid_update_every == 0 and step > 0:
+            with autocast(device, train_cfg.precision):
+                grid.update(density_fn, render_gen)
         idx = sampler.sample()
         out = render_rays(bank.rays_o[idx], bank.rays_d[idx], near=train_data.near, far=train_data.far,
                           coarse=coarse, fine=fine, times=None if bank.times is None else bank.times[idx],
                           n_coarse=field_cfg.n_coarse, n_fine=field_cfg.n_fine, perturb=True,
                           white_background=train_data.white_background, precision=train_cfg.precision,
-                          generator=render_gen)
+                          generator=render_gen, grid=grid)
         target = bank.rgb[idx]
         loss = torch.mean((out["coarse"]["rgb"] - target) ** 2)
         last = out["coarse"]
@@ -289,12 +322,16 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         step += 1
         train_seconds += time.perf_counter() - t0
         running += float(torch.mean((last["rgb"].detach() - target) ** 2))
+        per_ray = evaluated_samples_per_ray(out, field_cfg)
+        samples += per_ray
+        samples_total += per_ray
         count += 1
         if log is not None and (step % train_cfg.log_every == 0 or step == train_cfg.steps):
             mean = running / count
-            log.log(step, loss=float(loss.detach()), psnr=metrics.mse_to_psnr(mean), lr=scheduler.get_last_lr()[0])
+            log.log(step, loss=float(loss.detach()), psnr=metrics.mse_to_psnr(mean), lr=scheduler.get_last_lr()[0],
+                    samples_per_ray=samples / count)
             bar.set_postfix(psnr=f"{metrics.mse_to_psnr(mean):.2f}")
-            running, count = 0.0, 0
+            running, count, samples = 0.0, 0, 0.0
         if step % train_cfg.eval_every == 0 or step == train_cfg.steps:
             final_val = evaluate(step, train_seconds)
         if step % train_cfg.checkpoint_every == 0 or step == train_cfg.steps:
@@ -309,6 +346,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     summary = TrainSummary(steps=train_cfg.steps, train_seconds=train_seconds,
                            ms_per_step=1e3 * (train_seconds - seconds_before) / max(done, 1) if done else math.nan,
                            params=sum(count_parameters(m) for m in (coarse, fine) if m is not None),
-                           final_val_psnr=final_val, resumed_from=resumed_from)
+                           final_val_psnr=final_val, resumed_from=resumed_from,
+                           samples_per_ray=samples_total / max(train_cfg.steps, 1))
     write_json(summary.__dict__, run_dir / "train_summary.json")
     return summary

@@ -3,7 +3,8 @@ import math
 import pytest
 import torch
 
-from nerfpipe.encoding import PositionalEncoding, encoded_dim, positional_encoding
+from nerfpipe.encoding import REFERENCE_BASE, PositionalEncoding, encoded_dim, positional_encoding
+from nerfpipe.fields import NeRFField
 from nerfpipe.mlp import MLP, count_parameters
 
 
@@ -23,6 +24,18 @@ def test_values_at_known_points():
     r = math.sqrt(0.5)
     expected = [0.25, r, r, 1.0, 0.0, 0.0, -1.0]
     assert got == pytest.approx(expected, abs=1e-6)
+
+
+def test_reference_code_base_has_no_pi():
+    # nerf-pytorch / D-NeRF code: sin(2^k x) on raw coordinates; x = pi/4: sin(pi/4), cos(pi/4), sin(pi/2), cos(pi/2)
+    x = torch.tensor([[math.pi / 4]])
+    r = math.sqrt(0.5)
+    assert positional_encoding(x, 2, include_input=False, base=REFERENCE_BASE)[0].tolist() == pytest.approx(
+        [r, r, 1.0, 0.0], abs=1e-6)
+    field = NeRFField(depth=1, width=8, xyz_freqs=3, dir_freqs=1)
+    assert field.xyz_enc.base == REFERENCE_BASE and field.dir_enc.base == REFERENCE_BASE
+    with pytest.raises(ValueError, match="base must be > 0"):
+        positional_encoding(x, 2, base=0.0)
 
 
 def test_frequency_blocks_are_per_dimension():

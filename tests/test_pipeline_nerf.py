@@ -11,6 +11,7 @@ pytestmark = pytest.mark.slow
 TINY_TRAIN = dict(steps=6, batch_rays=64, precision="fp32", eval_every=3, eval_views=1, checkpoint_every=2,
                   log_every=2, chunk=1024)
 TINY_FIELD = dict(depth=2, width=16, skips=[], n_coarse=8, n_fine=8)
+TINY_OCCUPANCY = dict(depth=2, width=16, skips=[], n_coarse=16, n_fine=0, sampler="occupancy", grid_resolution=8)
 TINY_EVAL = dict(chunk=1024, max_views=0, gif_frames=2, gif_resolution=16)
 
 
@@ -20,13 +21,13 @@ def _tiny(p):
     p["train_static"]["train"].update(TINY_TRAIN)
     p["train_static"]["variants"] = {
         "nerf5d": {"field": "nerf5d", **TINY_FIELD, "fine_network": True},
-        "nerf3d": {"field": "nerf3d", **TINY_FIELD},
+        "nerf3d": {"field": "nerf3d", **TINY_OCCUPANCY},
         "nerf5d_nope": {"field": "nerf5d_nope", **TINY_FIELD},
     }
-    p["pretrain"]["train"].update(TINY_TRAIN)
+    p["pretrain"]["train"].update(TINY_TRAIN, grid_update_every=2)
     p["pretrain"]["models"] = {
         "tnerf": {"field": "tnerf", **TINY_FIELD},
-        "dnerf": {"field": "dnerf", **TINY_FIELD, "deform_depth": 2, "deform_width": 16},
+        "dnerf": {"field": "dnerf", **TINY_OCCUPANCY, "deform_depth": 2, "deform_width": 16},
     }
     p["eval_static"].update(TINY_EVAL)
     p["eval_pretrain"].update(TINY_EVAL)
@@ -48,6 +49,7 @@ def test_nerf_pipeline_resume_and_granular_params(tmp_path):
     for name in ("nerf5d", "nerf3d", "nerf5d_nope"):
         m = json.loads((repo / f"metrics/static/{name}.json").read_text())
         assert 0 < m["psnr"] < 60 and m["steps"] == 6 and m["views"] == 2
+        assert m["sampler"] == ("occupancy" if name == "nerf3d" else "hierarchical")
     for name in ("tnerf", "dnerf"):
         m = json.loads((repo / f"metrics/pretrain/{name}.json").read_text())
         assert {"psnr_moving", "psnr_static", "ssim_moving", "ssim_static"} <= set(m)

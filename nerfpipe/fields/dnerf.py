@@ -4,7 +4,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from ..encoding import PositionalEncoding
+from ..encoding import REFERENCE_BASE, PositionalEncoding
 from ..mlp import MLP
 from .nerf import NeRFField, flatten_points, fp32_region, valid_skips
 
@@ -26,8 +26,8 @@ class DNeRFField(nn.Module):
             raise ValueError("the canonical field of a D-NeRF must be static (time_freqs=None); got one that uses time")
         self.canonical = canonical
         self.uses_directions = canonical.uses_directions
-        self.xyz_enc = PositionalEncoding(3, xyz_freqs, include_input)
-        self.time_enc = PositionalEncoding(1, time_freqs, include_input)
+        self.xyz_enc = PositionalEncoding(3, xyz_freqs, include_input, REFERENCE_BASE)
+        self.time_enc = PositionalEncoding(1, time_freqs, include_input, REFERENCE_BASE)
         self.deform = MLP(self.xyz_enc.out_dim + self.time_enc.out_dim, 3, deform_depth, deform_width,
                           valid_skips(tuple(deform_skips), deform_depth), out_activation="none")
 

@@ -7,7 +7,7 @@ import torch
 from torch import nn
 
 from ..checks import check_tensor
-from ..encoding import PositionalEncoding
+from ..encoding import REFERENCE_BASE, PositionalEncoding
 from ..mlp import MLP
 
 SigmaActivation = Literal["relu", "softplus"]
@@ -52,9 +52,9 @@ class NeRFField(nn.Module):
         self.uses_directions = bool(use_directions)
         self.uses_time = time_freqs is not None
         self.sigma_activation = sigma_activation
-        self.xyz_enc = PositionalEncoding(3, xyz_freqs, include_input)
-        self.time_enc = PositionalEncoding(1, time_freqs, include_input) if self.uses_time else None
-        self.dir_enc = PositionalEncoding(3, dir_freqs, include_input) if self.uses_directions else None
+        self.xyz_enc = PositionalEncoding(3, xyz_freqs, include_input, REFERENCE_BASE)
+        self.time_enc = PositionalEncoding(1, time_freqs, include_input, REFERENCE_BASE) if self.uses_time else None
+        self.dir_enc = PositionalEncoding(3, dir_freqs, include_input, REFERENCE_BASE) if self.uses_directions else None
         in_dim = self.xyz_enc.out_dim + (self.time_enc.out_dim if self.time_enc is not None else 0)
         dir_dim = self.dir_enc.out_dim if self.dir_enc is not None else 0
         self.in_dim, self.dir_dim = in_dim, dir_dim

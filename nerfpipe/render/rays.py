@@ -7,6 +7,7 @@ import torch
 
 from ..checks import check_tensor
 from ..utils import autocast
+from .occupancy import OccupancyGrid, occupancy_samples
 from .sampling import hierarchical_samples, stratified_samples
 from .volume import volume_render
 
@@ -42,16 +43,41 @@ def _pass(field, t_samples, rays_o, rays_d, viewdirs, times, precision, white_ba
     return out
 
 
+def _grid_pass(field, grid: OccupancyGrid, rays_o, rays_d, viewdirs, times, near, far, n_samples, perturb,
+               generator, precision, white_background, return_samples):
+    """One pass over the occupied samples only: the field sees (M, 3) points, M = number of kept samples."""
+    t, delta, keep = occupancy_samples(rays_o, rays_d, near, far, grid, n_samples, perturb=perturb,
+                                       generator=generator)
+    n_rays = t.shape[0]
+    points = rays_o[:, None, :] + t[..., None] * rays_d[:, None, :]
+    x = points[keep]
+    d = viewdirs[:, None, :].expand(n_rays, n_samples, 3)[keep] if field.uses_directions else None
+    tt = times[:, None, :].expand(n_rays, n_samples, 1)[keep] if field.uses_time else None
+    with autocast(rays_o.device, precision):
+        rgb_kept, sigma_kept = field(x, d, tt)      # called even when M == 0, so the loss stays in the graph
+    sigma = torch.zeros_like(t).masked_scatter(keep, sigma_kept.float())
+    rgb = torch.zeros_like(points).masked_scatter(keep[..., None].expand_as(points), rgb_kept.float())
+    out = volume_render(sigma, rgb, t, rays_d, white_background=white_background, deltas=delta)
+    out["samples_per_ray"] = keep.sum(dim=-1)
+    if return_samples:
+        out.update(t=t, points=points, sigma=sigma, sample_rgb=rgb, keep=keep)
+    return out
+
+
 def render_rays(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coarse: Field, fine: Field | None = None,
                 times: torch.Tensor | None = None, n_coarse: int = 64, n_fine: int = 0, perturb: bool = True,
                 white_background: bool = True, precision: str = "fp32", generator: torch.Generator | None = None,
-                return_samples: bool = False) -> dict[str, dict[str, torch.Tensor] | None]:
+                return_samples: bool = False, grid: OccupancyGrid | None = None
+                ) -> dict[str, dict[str, torch.Tensor] | None]:
     """Render rays ``rays_o``, ``rays_d`` (R, 3) (``rays_d`` unnormalised, as from the camera) between near and far.
 
     ``times`` (R, 1) are per-ray times for fields with ``uses_time``. ``n_fine > 0`` adds NeRF's hierarchical pass
     through ``fine`` (the coarse field when ``fine`` is None, as nerf-pytorch does), evaluated at the sorted union of
     coarse and fine t. ``perturb`` jitters the stratified samples and draws random (not linspace) importance samples.
     ``precision`` "bf16" runs the field MLPs under autocast; encodings and compositing stay fp32.
+    ``grid``: an occupancy grid; then the n_coarse stratified samples span the ray's chord through the grid's box,
+    only occupied ones are evaluated, and there is no fine pass (n_fine must be 0). That pass adds
+    ``samples_per_ray`` (R,), the evaluated samples.
 
     Returns ``{"coarse": {...}, "fine": {...} | None}``; each pass holds rgb (R, 3), depth (R,), acc (R,),
     weights (R, S) and, with ``return_samples``, t (R, S), points (R, S, 3), sigma (R, S), sample_rgb (R, S, 3).
@@ -74,6 +100,13 @@ def render_rays(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coarse
     rays_o, rays_d = rays_o.float(), rays_d.float()
     viewdirs = rays_d / torch.linalg.vector_norm(rays_d, dim=-1, keepdim=True)
 
+    if grid is not None:
+        if n_fine > 0 or fine is not None:
+            raise ValueError(f"the occupancy grid replaces the hierarchical pass: expected n_fine=0 and fine=None, "
+                             f"got n_fine={n_fine}" + (" and a fine field" if fine is not None else ""))
+        out = _grid_pass(coarse, grid, rays_o, rays_d, viewdirs, times, near, far, n_coarse, perturb, generator,
+                         precision, white_background, return_samples)
+        return {"coarse": out, "fine": None}
     t_coarse = stratified_samples(rays_o, rays_d, near, far, n_coarse, perturb=perturb, generator=generator)
     out_coarse = _pass(coarse, t_coarse, rays_o, rays_d, viewdirs, times, precision, white_background, return_samples)
     out_fine = None
@@ -89,7 +122,8 @@ def render_rays(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coarse
 def render_image(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coarse: Field, fine: Field | None = None,
                  times: torch.Tensor | float | None = None, n_coarse: int = 64, n_fine: int = 0,
                  perturb: bool = False, white_background: bool = True, precision: str = "fp32",
-                 chunk: int = 4096, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
+                 chunk: int = 4096, generator: torch.Generator | None = None, grid: OccupancyGrid | None = None
+                 ) -> dict[str, torch.Tensor]:
     """Render an image of rays (H, W, 3) in chunks of ``chunk`` rays without autograd (memory bounded by chunk).
 
     ``times`` is a float (one time for the whole image) or (H, W, 1). Returns the last pass (fine when n_fine > 0)
@@ -118,7 +152,7 @@ def render_image(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coars
         out = render_rays(flat_o[sl], flat_d[sl], near=_chunk(near, sl), far=_chunk(far, sl), coarse=coarse,
                           fine=fine, times=None if flat_t is None else flat_t[sl], n_coarse=n_coarse,
                           n_fine=n_fine, perturb=perturb, white_background=white_background, precision=precision,
-                          generator=generator)
+                          generator=generator, grid=grid)
         last = out["fine"] if out["fine"] is not None else out["coarse"]
         for k in ("rgb", "depth", "acc"):
             parts[k].append(last[k])

@@ -1,0 +1,141 @@
+"""Empty-space skipping with an occupancy grid (as Instant-NGP and nerfacc): the scene lives in the box [-b, b]^3,
+a G^3 grid keeps a running estimate of the field's density per cell, and only samples in occupied cells are sent
+to the network. Everything else about the ray (stratified samples, compositing) is NeRF's.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import torch
+from torch import nn
+
+from ..checks import check_tensor
+from .sampling import _bounds, _uniform, stratified_samples
+
+
+def ray_aabb(rays_o: torch.Tensor, rays_d: torch.Tensor, bound: float
+             ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Slab test of rays (R, 3) against the box [-bound, bound]^3: (t_enter (R,), t_exit (R,), hit (R,) bool).
+
+    t is the ray parameter of ``rays_o + t rays_d`` (``rays_d`` need not be unit); t_enter is clamped at 0 (a ray
+    starting inside the box enters at its origin). ``hit`` is False where the ray misses or the box is behind it.
+    """
+    check_tensor("rays_o", rays_o, ndim=2, last_dim=3)
+    check_tensor("rays_d", rays_d, ndim=2, last_dim=3)
+    if not bound > 0:
+        raise ValueError(f"bound must be > 0, got {bound}")
+    o, d = rays_o.float(), rays_d.float()
+    tiny = 1e-12
+    safe_d = torch.where(d.abs() < tiny, torch.full_like(d, tiny), d)   # axis-parallel rays: slab at +-inf
+    t0, t1 = (-bound - o) / safe_d, (bound - o) / safe_d
+    t_enter = torch.minimum(t0, t1).amax(dim=-1).clamp(min=0.0)
+    t_exit = torch.maximum(t0, t1).amin(dim=-1)
+    return t_enter, t_exit, t_exit > t_enter
+
+
+class OccupancyGrid(nn.Module):
+    """A ``resolution``^3 grid over [-bound, bound]^3; ``occupied`` (G, G, G) bool, ``density`` the running max
+    estimate (decayed each update) of sigma in each cell. Starts fully occupied. Buffers, so it checkpoints with
+    ``state_dict``.
+
+    A cell is occupied when the opacity of crossing it, ``1 - exp(-sigma * cell)``, exceeds
+    ``min(threshold, mean opacity)``: the mean cap keeps a grid from emptying while a young field is faint everywhere.
+    ``decay`` 0.8 per update (nerfacc: 0.95) lets the short CPU schedules prune early floaters within ~20 updates.
+    """
+
+    def __init__(self, bound: float = 1.5, resolution: int = 64, threshold: float = 0.01, decay: float = 0.8):
+        super().__init__()
+        if not bound > 0:
+            raise ValueError(f"bound must be > 0, got {bound}")
+        if resolution < 2:
+            raise ValueError(f"resolution must be >= 2, got {resolution}")
+        if not 0 <= threshold < 1:
+            raise ValueError(f"threshold must be in [0, 1), got {threshold}")
+        self.bound, self.resolution, self.threshold, self.decay = float(bound), int(resolution), threshold, decay
+        g = self.resolution
+        self.register_buffer("density", torch.zeros(g, g, g))
+        self.register_buffer("occupied", torch.ones(g, g, g, dtype=torch.bool))
+        self.register_buffer("updates", torch.zeros((), dtype=torch.long))
+
+    @property
+    def cell_size(self) -> float:
+        return 2.0 * self.bound / self.resolution
+
+    @property
+    def occupied_fraction(self) -> float:
+        return float(self.occupied.float().mean())
+
+    def cell_index(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Integer cell coordinates (..., 3) of ``points`` (..., 3), clamped, and whether each point is in the box."""
+        check_tensor("points", points, last_dim=3)
+        p = points.float()
+        inside = (p.abs() <= self.bound).all(dim=-1)
+        idx = torch.floor((p + self.bound) / self.cell_size).long().clamp(0, self.resolution - 1)
+        return idx, inside
+
+    def is_occupied(self, points: torch.Tensor) -> torch.Tensor:
+        """(...,) bool: the point is inside the box and its cell is occupied."""
+        idx, inside = self.cell_index(points)
+        return inside & self.occupied[idx[..., 0], idx[..., 1], idx[..., 2]]
+
+    def cell_centres(self) -> torch.Tensor:
+        g = self.resolution
+        axis = (torch.arange(g, device=self.density.device, dtype=torch.float32) + 0.5) * self.cell_size - self.bound
+        return torch.stack(torch.meshgrid(axis, axis, axis, indexing="ij"), dim=-1)     # (G, G, G, 3)
+
+    @torch.no_grad()
+    def update(self, density_fn: Callable[[torch.Tensor], torch.Tensor], generator: torch.Generator | None = None,
+               chunk: int = 1 << 16) -> float:
+        """Re-estimate every cell from ``density_fn(points (N, 3)) -> sigma (N,)`` at one jittered point per cell;
+        returns the occupied fraction."""
+        centres = self.cell_centres().reshape(-1, 3)
+        jitter = (_uniform(tuple(centres.shape), centres, generator) - 0.5) * self.cell_size
+        points = centres + jitter
+        sigma = torch.cat([density_fn(points[i:i + chunk]).float().reshape(-1) for i in range(0, len(points), chunk)])
+        if sigma.shape[0] != points.shape[0]:
+            raise ValueError(f"density_fn returned {sigma.shape[0]} values for {points.shape[0]} points")
+        sigma = torch.nan_to_num(sigma, nan=0.0).clamp(min=0.0).reshape(self.density.shape)
+        self.density.copy_(torch.maximum(self.density * self.decay, sigma))
+        opacity = 1.0 - torch.exp(-self.density * self.cell_size)
+        level = min(self.threshold, float(opacity.mean()))
+        self.occupied.copy_(opacity > level)
+        self.updates += 1
+        return self.occupied_fraction
+
+
+def occupancy_samples(rays_o: torch.Tensor, rays_d: torch.Tensor, near, far, grid: OccupancyGrid, n_samples: int, *,
+                      perturb: bool, generator: torch.Generator | None = None
+                      ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Stratified samples over each ray's stretch of [near, far] inside the grid's box, and which are occupied.
+
+    Returns t (R, S) sorted, the bin width delta (R, 1) in ray-parameter units (all S bins of a ray are equal), and
+    keep (R, S) bool: inside the box, in an occupied cell, on a ray that meets the box.
+    """
+    n_rays = rays_o.shape[0]
+    t_enter, t_exit, hit = ray_aabb(rays_o, rays_d, grid.bound)
+    near_t = _bounds("near", near, n_rays, rays_o).squeeze(-1)
+    far_t = _bounds("far", far, n_rays, rays_o).squeeze(-1)
+    lo, hi = torch.maximum(t_enter, near_t), torch.minimum(t_exit, far_t)
+    hit = hit & (hi > lo)
+    lo = torch.where(hit, lo, near_t)
+    hi = torch.where(hit, hi, torch.maximum(far_t, near_t + 1e-6))
+    t = stratified_samples(rays_o, rays_d, lo[:, None], hi[:, None], n_samples, perturb=perturb, generator=generator)
+    points = rays_o[:, None, :].float() + t[..., None] * rays_d[:, None, :].float()
+    keep = grid.is_occupied(points) & hit[:, None]
+    delta = ((hi - lo) / n_samples)[:, None]
+    return t, delta, keep
+
+
+def grid_density_fn(field, uses_time: bool, generator: torch.Generator | None = None
+                    ) -> Callable[[torch.Tensor], torch.Tensor]:
+    """sigma(x) of a field for :meth:`OccupancyGrid.update`. Density does not depend on the view direction (any unit
+    vector will do); for dynamic fields each point gets a random time, so over updates the grid covers every time."""
+    def density(x: torch.Tensor) -> torch.Tensor:
+        d = torch.zeros_like(x)
+        d[:, 2] = -1.0
+        t = _uniform((x.shape[0], 1), x, generator) if uses_time else None
+        return field(x, d if field.uses_directions else None, t)[1]
+    return density
+
+
+__all__ = ["OccupancyGrid", "grid_density_fn", "occupancy_samples", "ray_aabb"]

@@ -1,0 +1,136 @@
+"""Occupancy-grid sampling: ray/box intersection by hand, closed-form opacity through the box, that skipping empty
+cells changes nothing where the density is zero, grid estimates of an analytic ball, and resumable training."""
+import math
+
+import pytest
+import torch
+
+from nerfpipe.config import ConfigError, FieldConfig, NeRFTrainConfig, build
+from nerfpipe.data import load_scene
+from nerfpipe.render import OccupancyGrid, grid_density_fn, occupancy_samples, ray_aabb, render_rays
+from nerfpipe.train import load_fields
+from tests.resume_utils import full_and_resumed
+
+CPU = torch.device("cpu")
+
+
+def test_ray_box_intersection_by_hand():
+    o = torch.tensor([[3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [3.0, 3.0, 0.0], [3.0, 0.5, 0.5], [3.0, 0.0, 0.0],
+                      [2.0, 2.0, 2.0]])
+    d = torch.tensor([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-2.0, 0.0, 0.0], [1.0, 0.0, 0.0],
+                      [-1.0, -1.0, -1.0]])
+    t_in, t_out, hit = ray_aabb(o, d, 1.0)
+    assert hit.tolist() == [True, True, False, True, False, True]
+    # x = 3 - t crosses x = 1 at t = 2 and x = -1 at t = 4; from the centre the ray leaves at y = 1 (t = 1);
+    # |d| = 2 halves the parameters; the diagonal ray from (2, 2, 2) enters at the corner t = 1, leaves at t = 3
+    assert t_in[[0, 1, 3, 5]].tolist() == pytest.approx([2.0, 0.0, 1.0, 1.0])
+    assert t_out[[0, 1, 3, 5]].tolist() == pytest.approx([4.0, 1.0, 2.0, 3.0])
+
+
+class _UniformBox:
+    """Density ``sigma`` and colour (0.2, 0.4, 0.6) everywhere; records how many points it was asked about."""
+    uses_directions = True
+    uses_time = False
+
+    def __init__(self, sigma=0.7):
+        self.sigma, self.calls = sigma, []
+
+    def __call__(self, x, d, t):
+        self.calls.append(x.shape[0])
+        rgb = torch.tensor([0.2, 0.4, 0.6]).expand(x.shape[0], 3)
+        return rgb, torch.full((x.shape[0],), self.sigma)
+
+
+def test_full_grid_opacity_matches_chord_length():
+    # Through [-1, 1]^3 along x the chord is 2 world units (with |d| = 2 in ray units it is still 2 in the world)
+    rays_o = torch.tensor([[3.0, 0.2, -0.4], [0.0, 0.0, 4.0], [3.0, 0.9, 0.9]])
+    rays_d = torch.tensor([[-2.0, 0.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
+    grid = OccupancyGrid(bound=1.0, resolution=8)
+    field = _UniformBox(0.7)
+    out = render_rays(rays_o, rays_d, near=0.5, far=10.0, coarse=field, n_coarse=16, perturb=True, grid=grid,
+                      generator=torch.Generator().manual_seed(0))["coarse"]
+    acc = 1 - math.exp(-0.7 * 2.0)
+    assert out["acc"].tolist() == pytest.approx([acc] * 3, abs=1e-5)
+    expected_rgb = torch.tensor([0.2, 0.4, 0.6]) * acc + (1 - acc)     # white background
+    torch.testing.assert_close(out["rgb"], expected_rgb.expand(3, 3), atol=1e-5, rtol=0)
+    assert out["samples_per_ray"].tolist() == [16, 16, 16]
+
+
+def test_near_far_clip_the_box_chord():
+    # The camera sits inside the box at x = 0.5 looking along -x: samples only over [near, exit] = [0.25, 1.5]
+    rays_o, rays_d = torch.tensor([[0.5, 0.0, 0.0]]), torch.tensor([[-1.0, 0.0, 0.0]])
+    grid = OccupancyGrid(bound=1.0, resolution=4)
+    t, delta, keep = occupancy_samples(rays_o, rays_d, 0.25, 6.0, grid, 5, perturb=False)
+    assert t[0].tolist() == pytest.approx([0.375, 0.625, 0.875, 1.125, 1.375])
+    assert delta.item() == pytest.approx(0.25) and keep.all()
+
+
+def test_empty_grid_renders_background_without_querying():
+    grid = OccupancyGrid(bound=1.0, resolution=4)
+    grid.occupied.zero_()
+    field = _UniformBox()
+    out = render_rays(torch.tensor([[3.0, 0.0, 0.0]]), torch.tensor([[-1.0, 0.0, 0.0]]), near=0.0, far=6.0,
+                      coarse=field, n_coarse=8, grid=grid)["coarse"]
+    assert out["acc"].item() == 0.0 and out["rgb"].tolist() == [[1.0, 1.0, 1.0]]
+    assert field.calls == [0]
+
+
+class _Ball:
+    """Density 5 inside a ball of radius 0.5 about (0.2, 0, 0), else 0; colour varies with position."""
+    uses_directions = False
+    uses_time = False
+
+    def __call__(self, x, d, t):
+        inside = (x - torch.tensor([0.2, 0.0, 0.0])).norm(dim=-1) < 0.5
+        return torch.sigmoid(x), 5.0 * inside.float()
+
+
+def test_grid_update_finds_an_analytic_ball():
+    grid = OccupancyGrid(bound=1.0, resolution=16, threshold=0.01)
+    frac = grid.update(grid_density_fn(_Ball(), uses_time=False, generator=torch.Generator().manual_seed(1)))
+    dist = (grid.cell_centres() - torch.tensor([0.2, 0.0, 0.0])).norm(dim=-1)
+    half_diagonal = math.sqrt(3) * grid.cell_size / 2
+    assert grid.occupied[dist < 0.5 - half_diagonal].all()          # whole cell inside the ball
+    assert not grid.occupied[dist > 0.5 + half_diagonal].any()      # whole cell outside
+    ball_fraction = (4 / 3 * math.pi * 0.5 ** 3) / 8.0
+    assert 0.5 * ball_fraction < frac < 2.0 * ball_fraction
+
+
+def test_skipping_empty_cells_changes_nothing():
+    # Samples in empty cells have zero density, so dropping them must give the same image as querying all of them.
+    g = torch.Generator().manual_seed(3)
+    rays_o = torch.tensor([3.0, 0.0, 0.0]) + 0.3 * torch.randn(64, 3, generator=g)
+    rays_d = torch.tensor([-1.0, 0.0, 0.0]) + 0.2 * torch.randn(64, 3, generator=g)
+    full = OccupancyGrid(bound=1.0, resolution=16)
+    pruned = OccupancyGrid(bound=1.0, resolution=16)
+    dist = (pruned.cell_centres() - torch.tensor([0.2, 0.0, 0.0])).norm(dim=-1)
+    pruned.occupied.copy_(dist < 0.5 + math.sqrt(3) * pruned.cell_size / 2)    # every cell the ball touches
+    assert pruned.occupied_fraction < 0.2
+    kw = dict(near=1.0, far=5.0, coarse=_Ball(), n_coarse=64, perturb=False)
+    a = render_rays(rays_o, rays_d, grid=full, **kw)["coarse"]
+    b = render_rays(rays_o, rays_d, grid=pruned, **kw)["coarse"]
+    torch.testing.assert_close(a["rgb"], b["rgb"], atol=1e-6, rtol=0)
+    assert (a["acc"] > 0.5).sum() >= 10                                  # many rays do cross the ball
+    assert b["samples_per_ray"].sum() < 0.5 * a["samples_per_ray"].sum()
+
+
+def test_occupancy_config_rejects_a_fine_pass():
+    with pytest.raises(ConfigError, match=r"v\.sampler: 'occupancy' replaces the hierarchical pass; set n_fine: 0"):
+        build(FieldConfig, {"sampler": "occupancy", "n_fine": 16}, "v")
+    with pytest.raises(ConfigError, match=r"v\.sampler: got 'grid', allowed: 'hierarchical', 'occupancy'"):
+        build(FieldConfig, {"sampler": "grid"}, "v")
+
+
+def test_occupancy_training_resumes_with_its_grid(tiny_static_scene, tmp_path, monkeypatch):
+    train, val = load_scene(tiny_static_scene, "train"), load_scene(tiny_static_scene, "val")
+    field = FieldConfig(field="nerf5d", depth=2, width=32, skips=(), n_coarse=24, n_fine=0, sampler="occupancy",
+                        grid_resolution=16)
+    cfg = NeRFTrainConfig(steps=16, batch_rays=64, precision="fp32", checkpoint_every=4, eval_every=8,
+                          grid_update_every=3)
+    full_and_resumed(field, cfg, train, val, tmp_path, monkeypatch, stop_after=8)
+    a, _, meta_a = load_fields(tmp_path / "full", CPU)
+    b, _, meta_b = load_fields(tmp_path / "killed", CPU)
+    assert meta_a["grid"].updates.item() == 5               # updates before steps 3, 6, 9, 12, 15
+    assert torch.equal(meta_a["grid"].occupied, meta_b["grid"].occupied)
+    assert torch.equal(meta_a["grid"].density, meta_b["grid"].density)
+    assert all(torch.equal(p, q) for p, q in zip(a.parameters(), b.parameters()))
