@@ -98,7 +98,7 @@ def plot_views(gt: np.ndarray, renders: dict[str, np.ndarray], scores: dict[str,
         ax.set_title(name, fontsize=8)
         ax.axis("off")
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.92))      # leave the suptitle its own row above the panel titles
     _save(fig, out)
 
 

@@ -108,9 +108,10 @@ def _static_section(path: Path) -> list[str]:
                 f"5D vs 3D: " + _compare(dir_gain, "directions help", "directions hurt") + ".", ""]
     out += _sampler_findings(t)
     if "steps" in t:
-        out += [f"All variants trained {int(t['steps'].min())}-{int(t['steps'].max())} steps "
-                f"({t['train_seconds'].min():.0f}-{t['train_seconds'].max():.0f} s each): far from converged, so the "
-                f"absolute PSNRs are low; the comparisons are at equal budget.", ""]
+        lo, hi = int(t["steps"].min()), int(t["steps"].max())
+        out += [f"All variants trained {lo if lo == hi else f'{lo}-{hi}'} steps "
+                f"({t['train_seconds'].min():.0f}-{t['train_seconds'].max():.0f} s each), far from converged; the "
+                f"comparisons are at equal steps, with the seconds they took beside them.", ""]
     out += ["![training curves](figures/static_curves.png)", "", "![test view](figures/static_views.png)", "",
             "![speed vs accuracy](figures/static_speed_accuracy.png)", "",
             "Turntable of the best variant: [static_turntable.gif](figures/static_turntable.gif)", ""]

@@ -42,3 +42,20 @@ def test_small_differences_are_ties(tmp_path):
 def test_missing_tables_are_said_not_invented(tmp_path):
     text = build_report(tmp_path, {})
     assert "_2D ablation table not found._" in text and "_Static NeRF table not found._" in text
+
+
+def test_sampler_comparison_pairs_variants_of_the_same_field(tmp_path):
+    common = dict(ssim=0.8, params=10, steps=1000)
+    _write(tmp_path, "static.csv", [
+        dict(name="nerf5d", field="nerf5d", sampler="occupancy", psnr=21.5, train_seconds=100, samples_per_ray=12.0,
+             render_seconds_per_view=0.2, **common),
+        dict(name="nerf3d", field="nerf3d", sampler="occupancy", psnr=21.0, train_seconds=90, samples_per_ray=13.0,
+             render_seconds_per_view=0.2, **common),
+        dict(name="nerf5d_hier", field="nerf5d", sampler="hierarchical", psnr=21.8, train_seconds=250,
+             samples_per_ray=96.0, render_seconds_per_view=1.6, **common)])
+    text = build_report(tmp_path, {})
+    assert ("- `nerf5d` (occupancy) vs `nerf5d_hier` (hierarchical), same field and steps: 21.50 vs 21.80 dB "
+            "(-0.30 dB), 100 vs 250 s of training (2.5x faster), 12.0 vs 96 network queries per ray, "
+            "0.20 vs 1.60 s per rendered view.") in text
+    assert "`nerf3d` (occupancy) vs" not in text
+    assert "All variants trained 1000 steps (90-250 s each)" in text
