@@ -1,253 +1,402 @@
+# nerfpipe: the report as a DAG of cached stages. Every stage depends on its script, on every nerfpipe file that
+# script imports (directly or not: tests/test_dvc_deps.py keeps this true) and on exactly the params it reads.
+# Training stages write only cached outputs (the run folder and its logs), so DVC's run-cache can restore them;
+# their resume checkpoints live in the ignored checkpoints/ folder (nerfpipe/checkpoints.py says why).
+# Metrics (metrics/), tables (reports/tables/) and figures (reports/figures/) are git-tracked (cache: false).
+
 stages:
   # ------------------------------------------------------------------ report Sec. 2: 2D PE ablation (Table 1)
   prepare_image:
-    cmd: python stages/prepare_image.py
+    cmd: python -m stages.prepare_image
     params:
       - data.image
       - data.image_size
     deps:
       - stages/prepare_image.py
-      - nerfpipe/image2d.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/fit2d.py
+      - nerfpipe/errors.py
+      - nerfpipe/images.py
+      - nerfpipe/runtime.py
+      - nerfpipe/utils.py
     outs:
-      - data/image.png
+      - data/image
 
   ablate2d:
-    foreach: ${ablate2d.configs}
-    do:
-      cmd: python stages/ablate2d.py --config ${key}
-      params:
-        - ablate2d.train
-        - ablate2d.configs.${key}
-      deps:
-        - stages/ablate2d.py
-        - nerfpipe/image2d.py
-        - nerfpipe/encoding.py
-        - nerfpipe/mlp.py
-        - nerfpipe/metrics.py
-        - data/image.png
-      outs:
-        - runs/ablate2d/${key}
-      plots:
-        - logs/ablate2d/${key}.tsv:
-            cache: false
-            x: step
-            y: psnr
+    matrix:
+      config: ${ablate2d.configs}
+      seed: ${ablate2d.seeds}
+    cmd: python -m stages.ablate2d --config ${item.config} --seed ${item.seed}
+    params:
+      - ablate2d.train
+      - ablate2d.configs.${item.config}
+    deps:
+      - stages/ablate2d.py
+      - nerfpipe/__init__.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/fit2d.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/fit2d.py
+      - nerfpipe/images.py
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/utils.py
+      - data/image
+    outs:
+      - runs/ablate2d/${item.config}-${item.seed}
+      - logs/ablate2d/${item.config}-${item.seed}
 
   table2d:
-    cmd: python stages/table2d.py
+    cmd: python -m stages.table2d
     params:
       - ablate2d.configs
+      - ablate2d.seeds
     deps:
       - stages/table2d.py
+      - nerfpipe/__init__.py
       - nerfpipe/ablation.py
-      - data/image.png
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/fit2d.py
+      - nerfpipe/errors.py
+      - nerfpipe/figures.py
+      - nerfpipe/images.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tables.py
+      - nerfpipe/tracking.py
+      - nerfpipe/utils.py
+      - data/image
       - runs/ablate2d
-    outs:
+    metrics:
+      - metrics/ablate2d:
+          cache: false
+    plots:
       - reports/tables/ablation2d.csv:
           cache: false
-      - reports/figures/ablation2d_recon.png:
-          cache: false
-      - reports/figures/ablation2d_speed_accuracy.png:
-          cache: false
-    metrics:
-      - metrics/ablate2d.json:
+          template: bar_horizontal
+          x: psnr
+          y: name
+      - reports/figures/ablate2d:
           cache: false
 
   # ------------------------------------------------------------------ embedded scenes (procedural or real data)
   make_static_scene:
-    cmd: python stages/make_static_scene.py
+    cmd: python -m stages.make_static_scene
     params:
       - data.static
     deps:
       - stages/make_static_scene.py
-      - nerfpipe/scenes
-      - nerfpipe/rays.py
-      - nerfpipe/data
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/errors.py
+      - nerfpipe/runtime.py
+      - nerfpipe/scenes/__init__.py
+      - nerfpipe/scenes/make.py
+      - nerfpipe/scenes/primitives.py
+      - nerfpipe/scenes/scene.py
+      - nerfpipe/scenes/textures.py
+      - nerfpipe/scenes/writer.py
+      - nerfpipe/utils.py
     outs:
       - data/scenes/static
 
   make_dynamic_scene:
-    cmd: python stages/make_dynamic_scene.py
+    cmd: python -m stages.make_dynamic_scene
     params:
       - data.dynamic
     deps:
       - stages/make_dynamic_scene.py
-      - nerfpipe/scenes
-      - nerfpipe/rays.py
-      - nerfpipe/data
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/errors.py
+      - nerfpipe/runtime.py
+      - nerfpipe/scenes/__init__.py
+      - nerfpipe/scenes/make.py
+      - nerfpipe/scenes/primitives.py
+      - nerfpipe/scenes/scene.py
+      - nerfpipe/scenes/textures.py
+      - nerfpipe/scenes/writer.py
+      - nerfpipe/utils.py
     outs:
       - data/scenes/dynamic
 
   scenes_figure:
-    cmd: python stages/scenes_figure.py
+    cmd: python -m stages.scenes_figure
     params:
       - data.static.resolution
       - data.dynamic.resolution
     deps:
       - stages/scenes_figure.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/errors.py
+      - nerfpipe/runtime.py
+      - nerfpipe/scenes/__init__.py
       - nerfpipe/scenes/figure.py
-      - nerfpipe/data
       - data/scenes/static
       - data/scenes/dynamic
-    outs:
+    plots:
       - reports/figures/scenes.png:
           cache: false
 
   # ------------------------------------------------------------------ report Sec. 3: static NeRF
   train_static:
-    foreach: ${train_static.variants}
-    do:
-      cmd: python stages/train_static.py --variant ${key}
-      params:
-        - train_static.train
-        - train_static.variants.${key}
-        - data.static.resolution
-        - data.static.white_background
-        - data.static.test_split
-      deps:
-        - stages/train_static.py
-        - nerfpipe/pipeline.py
-        - nerfpipe/train.py
-        - nerfpipe/render
-        - nerfpipe/fields
-        - nerfpipe/encoding.py
-        - nerfpipe/mlp.py
-        - nerfpipe/rays.py
-        - data/scenes/static
-      outs:
-        - runs/static/${key}:
-            persist: true     # holds the checkpoint: a killed run resumes from it
-      plots:
-        - logs/train_static/${key}/train.tsv:
-            cache: false
-            persist: true
-            x: step
-            y: psnr
-        - logs/train_static/${key}/val.tsv:
-            cache: false
-            persist: true
-            x: step
-            y: psnr
+    matrix:
+      variant: ${train_static.variants}
+      seed: ${train_static.seeds}
+    cmd: python -m stages.train_static --variant ${item.variant} --seed ${item.seed}
+    params:
+      - train_static.train
+      - train_static.defaults
+      - train_static.variants.${item.variant}
+      - data.static.resolution
+      - data.static.white_background
+    deps:
+      - stages/train_static.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/fields
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - data/scenes/static
+    outs:
+      - runs/train_static/${item.variant}-${item.seed}
+      - logs/train_static/${item.variant}-${item.seed}
 
   eval_static:
-    cmd: python stages/eval_static.py
+    cmd: python -m stages.eval_static
     params:
-      - eval_static
       - train_static.variants
-      - train_static.train.precision
+      - train_static.seeds
+      - eval_static
       - data.static.resolution
       - data.static.white_background
       - data.static.test_split
     deps:
       - stages/eval_static.py
-      - nerfpipe/pipeline.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
       - nerfpipe/evaluate.py
+      - nerfpipe/fields
+      - nerfpipe/figures.py
+      - nerfpipe/group_eval.py
+      - nerfpipe/images.py
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
       - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tables.py
+      - nerfpipe/tracking.py
+      - nerfpipe/utils.py
       - data/scenes/static
-      - runs/static
+      - runs/train_static
       - logs/train_static
-    outs:
-      - reports/figures/static_curves.png:
-          cache: false
-      - reports/figures/static_views.png:
-          cache: false
-      - reports/figures/static_speed_accuracy.png:
-          cache: false
-      - reports/figures/static_turntable.gif:
-          cache: false
-      - reports/tables/static.csv:
-          cache: false
     metrics:
       - metrics/static:
+          cache: false
+    plots:
+      - reports/tables/static.csv:
+          cache: false
+          template: bar_horizontal
+          x: psnr
+          y: name
+      - reports/figures/static:
           cache: false
 
   # ------------------------------------------------------------------ report Sec. 4: dynamic NeRF
   pretrain:
-    foreach: ${pretrain.models}
-    do:
-      cmd: python stages/pretrain.py --model ${key}
-      params:
-        - pretrain.train
-        - pretrain.models.${key}
-        - data.dynamic.resolution
-        - data.dynamic.white_background
-        - data.dynamic.test_split
-      deps:
-        - stages/pretrain.py
-        - nerfpipe/pipeline.py
-        - nerfpipe/train.py
-        - nerfpipe/render
-        - nerfpipe/fields
-        - nerfpipe/encoding.py
-        - nerfpipe/mlp.py
-        - nerfpipe/rays.py
-        - data/scenes/dynamic
-      outs:
-        - runs/pretrain/${key}:
-            persist: true     # holds the checkpoint: a killed run resumes from it
-      plots:
-        - logs/pretrain/${key}/train.tsv:
-            cache: false
-            persist: true
-            x: step
-            y: psnr
-        - logs/pretrain/${key}/val.tsv:
-            cache: false
-            persist: true
-            x: step
-            y: psnr
+    matrix:
+      model: ${pretrain.models}
+      seed: ${pretrain.seeds}
+    cmd: python -m stages.pretrain --model ${item.model} --seed ${item.seed}
+    params:
+      - pretrain.train
+      - pretrain.defaults
+      - pretrain.models.${item.model}
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+    deps:
+      - stages/pretrain.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/fields
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - data/scenes/dynamic
+    outs:
+      - runs/pretrain/${item.model}-${item.seed}
+      - logs/pretrain/${item.model}-${item.seed}
 
   eval_pretrain:
-    cmd: python stages/eval_pretrain.py
+    cmd: python -m stages.eval_pretrain
     params:
-      - eval_pretrain
       - pretrain.models
-      - pretrain.train.precision
+      - pretrain.seeds
+      - eval_pretrain
       - data.dynamic.resolution
       - data.dynamic.white_background
       - data.dynamic.test_split
     deps:
       - stages/eval_pretrain.py
-      - nerfpipe/pipeline.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
       - nerfpipe/evaluate.py
+      - nerfpipe/fields
+      - nerfpipe/figures.py
+      - nerfpipe/group_eval.py
+      - nerfpipe/images.py
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
       - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tables.py
+      - nerfpipe/tracking.py
+      - nerfpipe/utils.py
       - data/scenes/dynamic
       - runs/pretrain
       - logs/pretrain
-    outs:
-      - reports/figures/pretrain_curves.png:
-          cache: false
-      - reports/figures/pretrain_views.png:
-          cache: false
-      - reports/figures/pretrain_speed_accuracy.png:
-          cache: false
-      - reports/figures/pretrain_tnerf_time.gif:
-          cache: false
-      - reports/figures/pretrain_dnerf_time.gif:
-          cache: false
-      - reports/tables/pretrain.csv:
-          cache: false
     metrics:
       - metrics/pretrain:
+          cache: false
+    plots:
+      - reports/tables/pretrain.csv:
+          cache: false
+          template: bar_horizontal
+          x: psnr
+          y: name
+      - reports/figures/pretrain:
           cache: false
 
   # ------------------------------------------------------------------ the write-up
   report:
-    cmd: python stages/report.py
-    params:
-      - data.image
-      - data.image_size
-      - data.static.source
-      - data.static.resolution
-      - data.dynamic.source
-      - data.dynamic.resolution
-      - data.dynamic.test_split
+    cmd: python -m stages.report
     deps:
       - stages/report.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/errors.py
+      - nerfpipe/metrics.py
       - nerfpipe/report.py
+      - nerfpipe/runtime.py
       - reports/tables/ablation2d.csv
       - reports/tables/static.csv
       - reports/tables/pretrain.csv
+      - data/image
+      - data/scenes/static/scene_info.json
+      - data/scenes/dynamic/scene_info.json
     outs:
       - reports/report.md:
           cache: false
+
+# Training curves (the logs are cached outputs of the training stages): `dvc plots show`.
+plots:
+  - logs/ablate2d:
+      x: step
+      y: psnr
+  - logs/train_static:
+      x: step
+      y: psnr
+  - logs/pretrain:
+      x: step
+      y: psnr

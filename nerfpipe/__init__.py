@@ -1,2 +1,9 @@
-"""nerfpipe: a reproducible DVC pipeline for a NeRF research report."""
-__version__ = "0.1.0"
+"""nerfpipe: a reproducible DVC pipeline for a NeRF research report.
+
+Importing nerfpipe before torch fixes MKL/OpenMP to a static thread team (see :mod:`nerfpipe.runtime`)."""
+import os as _os
+
+for _key, _value in (("MKL_DYNAMIC", "FALSE"), ("OMP_DYNAMIC", "FALSE")):
+    _os.environ.setdefault(_key, _value)
+
+__version__ = "0.2.0"

@@ -2,7 +2,7 @@
 
 The paper writes b = pi (on inputs normalised to [-1, 1]); the reference codes (nerf-pytorch, official D-NeRF) use
 b = 1 on raw world coordinates, which is what their published numbers come from. The 3D fields use ``REFERENCE_BASE``;
-the 2D fit keeps the paper's pi on pixel coordinates in [0, 1].
+the 2D fit keeps the paper's pi on pixel centres in [-1, 1] (``nerfpipe.fit2d.pixel_coordinates``).
 """
 from __future__ import annotations
 

@@ -12,12 +12,17 @@ REPORT_PSNR_OFFSET_DB = 20.0 * math.log10(255.0)  # 48.1308 dB
 
 
 def _as_numpy(name: str, x) -> np.ndarray:
+    """float64 copy of a float image; integer images are refused (their peak is 255 or 65535, not 1)."""
     if isinstance(x, torch.Tensor):
+        if not x.is_floating_point():
+            raise TypeError(f"{name}: expected floating-point data in [0, 1], got dtype {x.dtype}; "
+                            f"convert integer images first (e.g. uint8 / 255)")
         x = x.detach().float().cpu().numpy()
-    x = np.asarray(x, dtype=np.float64)
+    x = np.asarray(x)
     if not np.issubdtype(x.dtype, np.floating):
-        raise TypeError(f"{name}: expected floating-point data in [0, 1], got dtype {x.dtype}")
-    return x
+        raise TypeError(f"{name}: expected floating-point data in [0, 1], got dtype {x.dtype}; "
+                        f"convert integer images first (e.g. uint8 / 255)")
+    return x.astype(np.float64, copy=False)
 
 
 def _check_pair(pred, target) -> tuple[np.ndarray, np.ndarray]:
@@ -53,7 +58,9 @@ def psnr_report(pred, target) -> float:
 def ssim(pred, target, mask=None) -> float:
     """SSIM with data range 1 on (H, W) or (H, W, C) images: 11x11 Gaussian window, sigma 1.5 (Wang et al. 2004).
 
-    With ``mask`` (H, W bool) the SSIM map is averaged over the masked pixels only.
+    The mean leaves out a border of (window - 1) / 2 pixels, whose SSIM sees the padding (skimage's convention).
+    With ``mask`` (H, W bool) the SSIM map is averaged over the masked pixels of that same interior, so whole,
+    moving and static SSIM are means over the same pixels (NaN when no masked pixel is inside).
     """
     p, t = _check_pair(pred, target)
     if p.ndim not in (2, 3):
@@ -70,11 +77,13 @@ def ssim(pred, target, mask=None) -> float:
     mask = np.asarray(mask, dtype=bool)
     if mask.shape != p.shape[:2]:
         raise ValueError(f"mask has shape {mask.shape}, expected {p.shape[:2]}")
-    if not mask.any():
-        return math.nan
     if smap.ndim == 3:
         smap = smap.mean(axis=-1)
-    return float(smap[mask].mean())
+    pad = (win - 1) // 2
+    inner = mask[pad:mask.shape[0] - pad, pad:mask.shape[1] - pad]
+    if not inner.any():
+        return math.nan
+    return float(smap[pad:smap.shape[0] - pad, pad:smap.shape[1] - pad][inner].mean())
 
 
 def psnr_masked(pred, target, mask) -> float:

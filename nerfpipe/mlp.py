@@ -13,25 +13,32 @@ _ACTIVATIONS = {"none": nn.Identity, "sigmoid": nn.Sigmoid, "relu": nn.ReLU, "so
 
 
 class MLP(nn.Module):
-    """``depth`` Linear+ReLU layers; at each index in ``skips`` the input is concatenated to that layer's input.
+    """``depth`` Linear+ReLU layers; after each layer index in ``skips`` the input joins the activation.
 
-    NeRF's trunk is ``MLP(in, None, depth=8, width=256, skips=(4,))``: the fifth layer sees [h, gamma(x)].
+    As nerf-pytorch: ``skips=(4,)`` concatenates ``[input, h]`` after the fifth layer (index 4), so the sixth
+    linear layer has ``in_features = width + skip_dim``. ``skip_dim`` (default: all of the input) takes only the
+    first ``skip_dim`` input features: D-NeRF's deformation net re-injects PE(x) but not PE(t).
     ``out_dim=None`` returns the last hidden features (a trunk); otherwise a final Linear and ``out_activation``.
     """
 
     def __init__(self, in_dim: int, out_dim: int | None, depth: int, width: int, skips: tuple[int, ...] = (),
-                 out_activation: OutActivation = "none"):
+                 out_activation: OutActivation = "none", skip_dim: int | None = None):
         super().__init__()
         if depth < 1 or width < 1 or in_dim < 1:
             raise ValueError(f"MLP needs in_dim, depth and width >= 1, got in_dim={in_dim}, depth={depth}, width={width}")
-        bad = [s for s in skips if not 0 < s < depth]
+        bad = [s for s in skips if not 0 <= s < depth - 1]
         if bad:
-            raise ValueError(f"skip indices must lie in 1..{depth - 1}, got {bad}")
+            raise ValueError(f"skip indices must lie in 0..{depth - 2} (a skip after layer s feeds layer s + 1), "
+                             f"got {bad} for depth {depth}")
         if out_activation not in _ACTIVATIONS:
             raise ValueError(f"out_activation must be one of {sorted(_ACTIVATIONS)}, got {out_activation!r}")
-        self.in_dim, self.width, self.skips = in_dim, width, tuple(skips)
+        skip_dim = in_dim if skip_dim is None else skip_dim
+        if not 0 < skip_dim <= in_dim:
+            raise ValueError(f"skip_dim must lie in 1..{in_dim}, got {skip_dim}")
+        self.in_dim, self.width, self.skips, self.skip_dim = in_dim, width, tuple(skips), skip_dim
         self.layers = nn.ModuleList(
-            nn.Linear((in_dim if i == 0 else width) + (in_dim if i in self.skips else 0), width) for i in range(depth))
+            nn.Linear(in_dim if i == 0 else width + (skip_dim if i - 1 in self.skips else 0), width)
+            for i in range(depth))
         self.head = None if out_dim is None else nn.Linear(width, out_dim)
         self.out_activation = _ACTIVATIONS[out_activation]()
         self.out_dim = width if out_dim is None else out_dim
@@ -40,9 +47,9 @@ class MLP(nn.Module):
         check_tensor("x", x, last_dim=self.in_dim)
         h = x
         for i, layer in enumerate(self.layers):
-            if i in self.skips:
-                h = torch.cat([h, x], dim=-1)
             h = torch.relu(layer(h))
+            if i in self.skips:
+                h = torch.cat([x[..., :self.skip_dim].to(h.dtype), h], dim=-1)
         if self.head is None:
             return h
         return self.out_activation(self.head(h))

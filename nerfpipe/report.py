@@ -2,6 +2,7 @@
 every finding of the original report is checked against them and said to hold or not."""
 from __future__ import annotations
 
+import json
 import math
 import platform
 from pathlib import Path
@@ -51,6 +52,30 @@ def _compare(gain_db: float, better: str, worse: str) -> str:
     return f"{better if gain_db > 0 else worse} ({gain_db:+.2f} dB)"
 
 
+def ratio_phrase(slow_seconds: float, fast_seconds: float, subject: str = "") -> str:
+    """"2.4x faster" when the first time is the larger one, "1.3x slower" otherwise (never "0.8x faster")."""
+    if fast_seconds <= 0 or slow_seconds <= 0 or math.isnan(fast_seconds) or math.isnan(slow_seconds):
+        return "speed not comparable"
+    ratio = slow_seconds / fast_seconds
+    word = "faster" if ratio >= 1 else "slower"
+    return f"{max(ratio, 1 / ratio):.1f}x {word}{subject}"
+
+
+def data_summary(image_info: Path, static_info: Path, dynamic_info: Path) -> dict[str, str]:
+    """What data this run used, from the files the data stages wrote (not from params)."""
+    out = {}
+    if image_info.is_file():
+        info = json.loads(image_info.read_text())
+        out["2D image"] = f"{info['source']} at {info['size']} px"
+    for label, path in (("static scene", static_info), ("dynamic scene", dynamic_info)):
+        if path.is_file():
+            info = json.loads(path.read_text())
+            source = info.get("source", "procedural")
+            size = info.get("load_resolution", info.get("resolution"))
+            out[label] = f"{source} at {size} px"
+    return out
+
+
 def _ablation_section(path: Path) -> list[str]:
     if not path.is_file():
         return ["_2D ablation table not found._"]
@@ -58,8 +83,8 @@ def _ablation_section(path: Path) -> list[str]:
     by = t.set_index("name")["psnr"]
     out = ["## 1. 2D fit: positional-encoding ablation (report Table 1)", "",
            f"Standard PSNR (peak 1) and the report's convention (peak 255 on [0, 1] data, +{REPORT_PSNR_OFFSET_DB:.2f} dB).", "",
-           markdown_table(t, ["name", "layers", "width", "freqs", "pe", "params", "psnr", "psnr_report", "ssim",
-                              "train_seconds"], {"ssim": 4, "train_seconds": 1}), ""]
+           markdown_table(t, ["name", "layers", "width", "freqs", "pe", "params", "seeds", "psnr", "psnr_std",
+                              "psnr_report", "ssim", "train_seconds"], {"ssim": 4, "train_seconds": 1}), ""]
     checks = []
 
     def chain(names, label):
@@ -83,8 +108,8 @@ def _ablation_section(path: Path) -> list[str]:
         out += [f"Speed vs accuracy: the best config `{best['name']}` ({best['psnr']:.2f} dB) took "
                 f"{best['train_seconds']:.1f} s; the fastest `{fastest['name']}` took {fastest['train_seconds']:.1f} s "
                 f"for {fastest['psnr']:.2f} dB.", "",
-                "![2D reconstructions](figures/ablation2d_recon.png)", "",
-                "![2D speed vs accuracy](figures/ablation2d_speed_accuracy.png)", ""]
+                "![2D reconstructions](figures/ablate2d/recon.png)", "",
+                "![2D speed vs accuracy](figures/ablate2d/speed_accuracy.png)", ""]
     return out
 
 
@@ -94,8 +119,9 @@ def _static_section(path: Path) -> list[str]:
     t = pd.read_csv(path)
     by = t.set_index("name")["psnr"]
     out = ["## 2. Static NeRF (report Sec. 3)", "",
-           markdown_table(t, ["name", "field", "sampler", "psnr", "ssim", "psnr_min_view", "params", "steps",
-                              "train_seconds", "ms_per_step", "samples_per_ray", "render_seconds_per_view"],
+           markdown_table(t, ["name", "field", "point_sampler", "seeds", "psnr", "psnr_std", "ssim", "psnr_min_view",
+                              "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray",
+                              "render_seconds_per_view"],
                           {"ssim": 4, "train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1,
                            "render_seconds_per_view": 2}), ""]
     if {"nerf5d", "nerf5d_nope", "nerf3d"} <= set(by.index):
@@ -112,18 +138,18 @@ def _static_section(path: Path) -> list[str]:
         out += [f"All variants trained {lo if lo == hi else f'{lo}-{hi}'} steps "
                 f"({t['train_seconds'].min():.0f}-{t['train_seconds'].max():.0f} s each), far from converged; the "
                 f"comparisons are at equal steps, with the seconds they took beside them.", ""]
-    out += ["![training curves](figures/static_curves.png)", "", "![test view](figures/static_views.png)", "",
-            "![speed vs accuracy](figures/static_speed_accuracy.png)", "",
-            "Turntable of the best variant: [static_turntable.gif](figures/static_turntable.gif)", ""]
+    out += ["![training curves](figures/static/curves.png)", "", "![test view](figures/static/views.png)", "",
+            "![speed vs accuracy](figures/static/speed_accuracy.png)", "",
+            "Turntable of the best variant: [turntable.gif](figures/static/turntable.gif)", ""]
     return out
 
 
 def _sampler_findings(t: pd.DataFrame) -> list[str]:
     """Occupancy-grid vs hierarchical sampling of the same field (variants differing only in the sampler)."""
-    if "sampler" not in t or t["sampler"].nunique() < 2:
+    if "point_sampler" not in t or t["point_sampler"].nunique() < 2:
         return []
-    out = ["Ray sampling, occupancy grid (empty-space skipping) vs the report's stratified + hierarchical:", ""]
-    occ, hier = t[t["sampler"] == "occupancy"], t[t["sampler"] == "hierarchical"]
+    out = ["Point sampling, occupancy grid (empty-space skipping) vs the report's stratified + hierarchical:", ""]
+    occ, hier = t[t["point_sampler"] == "occupancy"], t[t["point_sampler"] == "hierarchical"]
     for _, h in hier.iterrows():
         same = occ[occ["field"] == h["field"]]
         if same.empty:
@@ -132,7 +158,7 @@ def _sampler_findings(t: pd.DataFrame) -> list[str]:
         out.append(f"- `{o['name']}` (occupancy) vs `{h['name']}` (hierarchical), same field and steps: "
                    f"{o['psnr']:.2f} vs {h['psnr']:.2f} dB ({o['psnr'] - h['psnr']:+.2f} dB), "
                    f"{o['train_seconds']:.0f} vs {h['train_seconds']:.0f} s of training "
-                   f"({h['train_seconds'] / o['train_seconds']:.1f}x faster), "
+                   f"({ratio_phrase(h['train_seconds'], o['train_seconds'])}), "
                    f"{o['samples_per_ray']:.1f} vs {h['samples_per_ray']:.0f} network queries per ray, "
                    f"{o['render_seconds_per_view']:.2f} vs {h['render_seconds_per_view']:.2f} s per rendered view.")
     return out + [""]
@@ -143,8 +169,9 @@ def _dynamic_section(path: Path) -> list[str]:
         return ["_Dynamic pretrain table not found._"]
     t = pd.read_csv(path)
     out = ["## 3. Dynamic NeRF pretraining: T-NeRF and D-NeRF (report Sec. 4)", "",
-           markdown_table(t, ["name", "field", "sampler", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving",
-                              "ssim_static", "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray"],
+           markdown_table(t, ["name", "field", "point_sampler", "seeds", "psnr", "psnr_std", "ssim", "psnr_moving",
+                              "psnr_static", "ssim_moving", "ssim_static", "params", "steps", "train_seconds",
+                              "ms_per_step", "samples_per_ray"],
                           {"ssim": 4, "ssim_moving": 4, "ssim_static": 4, "train_seconds": 0, "ms_per_step": 0,
                            "samples_per_ray": 1}), ""]
     by = t.set_index("name")
@@ -159,10 +186,10 @@ def _dynamic_section(path: Path) -> list[str]:
         verdict = "tie at this budget" if abs(gain) < TIE_DB else _verdict(gain > 0)
         out += ["Which model wins where (moving/static from the procedural scene's ground-truth masks):", "", *lines, "",
                 f"The report found T-NeRF better than D-NeRF on lego: {verdict} here ({gain:+.2f} dB).", ""]
-    out += ["![training curves](figures/pretrain_curves.png)", "", "![test frame](figures/pretrain_views.png)", "",
-            "![speed vs accuracy](figures/pretrain_speed_accuracy.png)", "",
-            "Time sweeps from a fixed camera: [T-NeRF](figures/pretrain_tnerf_time.gif), "
-            "[D-NeRF](figures/pretrain_dnerf_time.gif)", ""]
+    out += ["![training curves](figures/pretrain/curves.png)", "", "![test frame](figures/pretrain/views.png)", "",
+            "![speed vs accuracy](figures/pretrain/speed_accuracy.png)", "",
+            "Time sweeps from a fixed camera: "
+            + ", ".join(f"[{n}](figures/pretrain/{n}_time.gif)" for n in t["name"]), ""]
     return out
 
 

@@ -11,30 +11,30 @@ from pathlib import Path
 
 
 class StepLog:
-    """Append rows ``{step, <columns>...}`` to a TSV. ``resume_from_step`` truncates rows past a checkpoint's step,
-    so a resumed run continues its curve instead of duplicating it."""
+    """Rows ``{step, <columns>...}`` appended to a TSV. ``rows`` are kept in memory so that a resume checkpoint can
+    carry them: DVC deletes a stage's log outputs before it reruns the stage, and a resumed run rewrites its curve
+    up to the checkpoint from ``restore(rows)`` instead of losing or duplicating it."""
 
-    def __init__(self, path: str | Path, columns: list[str], resume_from_step: int | None = None):
+    def __init__(self, path: str | Path, columns: list[str], rows: list[list[str]] | None = None):
         self.path = Path(path)
         self.columns = ["step", *columns]
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        kept: list[list[str]] = []
-        if resume_from_step is not None and self.path.is_file():
-            with self.path.open(newline="") as fh:
-                reader = csv.reader(fh, delimiter="\t")
-                header = next(reader, None)
-                if header == self.columns:
-                    kept = [row for row in reader if row and int(row[0]) <= resume_from_step]
+        self.rows: list[list[str]] = []
+        self.restore(rows or [])
+
+    def restore(self, rows: list[list[str]]) -> None:
+        self.rows = [list(r) for r in rows]
         with self.path.open("w", newline="") as fh:
             writer = csv.writer(fh, delimiter="\t")
             writer.writerow(self.columns)
-            writer.writerows(kept)
+            writer.writerows(self.rows)
 
     def log(self, step: int, **values: float) -> None:
         unknown = set(values) - set(self.columns)
         if unknown:
             raise KeyError(f"{self.path}: unknown columns {sorted(unknown)}; declared: {self.columns[1:]}")
         row = [str(step)] + [_fmt(values.get(c, math.nan)) for c in self.columns[1:]]
+        self.rows.append(row)
         with self.path.open("a", newline="") as fh:
             csv.writer(fh, delimiter="\t").writerow(row)
 

@@ -1,40 +1,54 @@
-"""Stage ablate2d@<name>: fit data/image.png with the named config of ablate2d.configs (report Table 1 row)."""
+"""Stage ablate2d@<config>-<seed>: fit data/image/image.png with one named config of ablate2d.configs (a row of
+report Table 1) and one seed."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+from dataclasses import dataclass
 
-from nerfpipe.config import Ablate2DConfig, ConfigError, load_section
-from nerfpipe.image2d import fit_image, read_image, save_image
-from nerfpipe.utils import pick_device, write_json
+from nerfpipe.cli import stage_main
+from nerfpipe.config import load_section
+from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
+from nerfpipe.fit2d import fit_image
+from nerfpipe.images import read_rgb_png, save_png
+from nerfpipe.runs import RunLayout
+from nerfpipe.runtime import pick_device
+from nerfpipe.utils import write_json
 
 
-def main(argv: list[str] | None = None) -> None:
+@dataclass(frozen=True)
+class Ablate2DRun:
+    model: Fit2DModelConfig
+    train: Fit2DTrainConfig
+
+
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--config", required=True, help="a key of ablate2d.configs")
-    ap.add_argument("--params", default="params.yaml")
-    ap.add_argument("--image", default="data/image.png")
-    ap.add_argument("--out", default="runs/ablate2d")
-    ap.add_argument("--log-dir", default="logs/ablate2d")
-    ap.add_argument("--checkpoint-dir", default="checkpoints/ablate2d")
-    args = ap.parse_args(argv)
-    cfg = load_section(Ablate2DConfig, "ablate2d", params_file=args.params)
-    if args.config not in cfg.configs:
-        raise ConfigError(f"ablate2d.configs.{args.config}: no such config; defined: {', '.join(cfg.configs)}")
-    model_cfg = cfg.configs[args.config]
-    image = read_image(args.image)
-    out = Path(args.out) / args.config
-    ckpt = Path(args.checkpoint_dir) / f"{args.config}.pt"
-    result = fit_image(image, model_cfg, cfg.train, device=pick_device(),
-                       log_path=Path(args.log_dir) / f"{args.config}.tsv", checkpoint_path=ckpt)
+    ap.add_argument("--seed", type=int, required=True)
+    ap.add_argument("--image", default="data/image/image.png")
+    return ap
+
+
+def configure(params, args) -> Ablate2DRun:
+    return Ablate2DRun(load_section(Fit2DModelConfig, f"ablate2d.configs.{args.config}", params),
+                       load_section(Fit2DTrainConfig, "ablate2d.train", params))
+
+
+def run(cfg: Ablate2DRun, args) -> None:
+    layout = RunLayout.of("ablate2d", args.config, args.seed)
+    image = read_rgb_png(args.image)
+    result = fit_image(image, cfg.model, cfg.train, seed=args.seed, device=pick_device(),
+                       log_path=layout.logs / "train.tsv", resume_dir=layout.resume)
+    out = layout.out
     out.mkdir(parents=True, exist_ok=True)
-    save_image(out / "recon.png", result.recon)
-    write_json({"name": args.config, "psnr": result.psnr, "psnr_report": result.psnr_report, "ssim": result.ssim,
-                "params": result.params, "train_seconds": result.train_seconds, "steps": result.steps}, out / "result.json")
-    ckpt.unlink(missing_ok=True)  # only needed to resume a killed run
-    print(f"ablate2d@{args.config}: PSNR {result.psnr:.3f} dB (report convention {result.psnr_report:.2f}), "
+    save_png(out / "recon.png", result.recon)
+    write_json({"name": args.config, "seed": args.seed, "psnr": result.psnr, "psnr_report": result.psnr_report,
+                "ssim": result.ssim, "params": result.params, "train_seconds": result.train_seconds,
+                "steps": result.steps}, out / "result.json")
+    layout.drop_resume()     # only needed to resume a killed run
+    print(f"ablate2d@{layout.run}: PSNR {result.psnr:.3f} dB (report convention {result.psnr_report:.2f}), "
           f"SSIM {result.ssim:.4f}, {result.params} params, {result.train_seconds:.1f} s")
 
 
 if __name__ == "__main__":
-    main()
+    stage_main(parser, configure, run)

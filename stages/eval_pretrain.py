@@ -1,26 +1,29 @@
-"""Stage eval_pretrain: test-frame PSNR/SSIM (whole, moving and static pixels) of T-NeRF and D-NeRF into
-metrics/pretrain/<model>.json and reports/tables/pretrain.csv; PSNR curves, a test frame per model, time GIFs."""
+"""Stage eval_pretrain: test-frame PSNR/SSIM (whole, moving and static pixels) of every pretrained run (model x
+seed) into metrics/pretrain/<run>.json, reports/tables/pretrain.csv (mean and std over seeds) and figures under
+reports/figures/pretrain/."""
 from __future__ import annotations
 
 import argparse
 
-from nerfpipe.config import DynamicSceneConfig, EvalConfig, PretrainConfig, load_params, load_section
-from nerfpipe.pipeline import evaluate_group
+from nerfpipe.cli import stage_main
+from nerfpipe.config.nerf import GroupEval, group_eval
+from nerfpipe.group_eval import evaluate_group
 
 
-def main(argv: list[str] | None = None) -> None:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--params", default="params.yaml")
     ap.add_argument("--scene", default="data/scenes/dynamic")
-    ap.add_argument("--runs", default="runs/pretrain")
-    ap.add_argument("--logs", default="logs/pretrain")
-    args = ap.parse_args(argv)
-    params = load_params(args.params)
-    cfg = load_section(PretrainConfig, "pretrain", params)
-    evaluate_group("pretrain", cfg.models, cfg.train.precision, load_section(EvalConfig, "eval_pretrain", params),
-                   load_section(DynamicSceneConfig, "data.dynamic", params), args.scene, args.runs, args.logs,
+    return ap
+
+
+def configure(params, args) -> GroupEval:
+    return group_eval(params, "pretrain", "models", "eval_pretrain", "data.dynamic")
+
+
+def run(cfg: GroupEval, args) -> None:
+    evaluate_group("pretrain", "pretrain", cfg.names, cfg.seeds, cfg.eval, cfg.data, args.scene, dynamic=True,
                    title="Dynamic NeRF (pretrain)")
 
 
 if __name__ == "__main__":
-    main()
+    stage_main(parser, configure, run)

@@ -1,26 +1,28 @@
-"""Stage eval_static: test-view PSNR/SSIM of every static variant into metrics/static/<variant>.json and
-reports/tables/static.csv; training curves, ground truth beside each variant, turntable GIF of the best."""
+"""Stage eval_static: test-view PSNR/SSIM of every static run (variant x seed) into metrics/static/<run>.json,
+reports/tables/static.csv (mean and std over seeds) and figures under reports/figures/static/."""
 from __future__ import annotations
 
 import argparse
 
-from nerfpipe.config import EvalConfig, StaticSceneConfig, TrainStaticConfig, load_params, load_section
-from nerfpipe.pipeline import evaluate_group
+from nerfpipe.cli import stage_main
+from nerfpipe.config.nerf import GroupEval, group_eval
+from nerfpipe.group_eval import evaluate_group
 
 
-def main(argv: list[str] | None = None) -> None:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--params", default="params.yaml")
     ap.add_argument("--scene", default="data/scenes/static")
-    ap.add_argument("--runs", default="runs/static")
-    ap.add_argument("--logs", default="logs/train_static")
-    args = ap.parse_args(argv)
-    params = load_params(args.params)
-    cfg = load_section(TrainStaticConfig, "train_static", params)
-    evaluate_group("static", cfg.variants, cfg.train.precision, load_section(EvalConfig, "eval_static", params),
-                   load_section(StaticSceneConfig, "data.static", params), args.scene, args.runs, args.logs,
+    return ap
+
+
+def configure(params, args) -> GroupEval:
+    return group_eval(params, "train_static", "variants", "eval_static", "data.static")
+
+
+def run(cfg: GroupEval, args) -> None:
+    evaluate_group("train_static", "static", cfg.names, cfg.seeds, cfg.eval, cfg.data, args.scene, dynamic=False,
                    title="Static NeRF")
 
 
 if __name__ == "__main__":
-    main()
+    stage_main(parser, configure, run)

@@ -4,19 +4,25 @@ from __future__ import annotations
 import argparse
 import json
 
-from nerfpipe.config import StaticSceneConfig, load_section
+from nerfpipe.cli import stage_main
+from nerfpipe.config import load_section
+from nerfpipe.config.scenes import StaticSceneConfig
 from nerfpipe.scenes.make import make_scene
 
 
-def main(argv: list[str] | None = None) -> None:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--params", default="params.yaml")
     ap.add_argument("--out", default="data/scenes/static")
-    args = ap.parse_args(argv)
-    cfg = load_section(StaticSceneConfig, "data.static", params_file=args.params)
-    summary = make_scene(cfg, args.out, dynamic=False)
-    print(json.dumps(summary))
+    return ap
+
+
+def configure(params, args) -> StaticSceneConfig:
+    return load_section(StaticSceneConfig, "data.static", params)
+
+
+def run(cfg: StaticSceneConfig, args) -> None:
+    print(json.dumps(make_scene(cfg, args.out, dynamic=False)))
 
 
 if __name__ == "__main__":
-    main()
+    stage_main(parser, configure, run)

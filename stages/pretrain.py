@@ -1,28 +1,32 @@
-"""Stage pretrain@<model>: train one dynamic model (report Sec. 4: T-NeRF or D-NeRF) on data/scenes/dynamic."""
+"""Stage pretrain@<model>-<seed>: train one dynamic model (report Sec. 4: T-NeRF or D-NeRF) on data/scenes/dynamic."""
 from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import asdict
 
-from nerfpipe.config import DynamicSceneConfig, PretrainConfig, load_params, load_section
-from nerfpipe.pipeline import pick_member, train_member
+from nerfpipe.cli import stage_main
+from nerfpipe.config.nerf import DYNAMIC_FIELDS, MemberRun, member_run
+from nerfpipe.train import train_member
 
 
-def main(argv: list[str] | None = None) -> None:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--model", required=True, help="a key of pretrain.models")
-    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--seed", type=int, required=True)
     ap.add_argument("--scene", default="data/scenes/dynamic")
-    ap.add_argument("--out", default="runs/pretrain")
-    ap.add_argument("--logs", default="logs/pretrain")
-    args = ap.parse_args(argv)
-    params = load_params(args.params)
-    cfg = load_section(PretrainConfig, "pretrain", params)
-    field = pick_member(cfg.models, args.model, "pretrain.models")
-    data_cfg = load_section(DynamicSceneConfig, "data.dynamic", params)
-    summary = train_member(args.model, field, cfg.train, data_cfg, args.scene, args.out, args.logs)
-    print(f"pretrain@{args.model}: " + json.dumps(summary.__dict__))
+    return ap
+
+
+def configure(params, args) -> MemberRun:
+    return member_run(params, "pretrain", "models", args.model, "data.dynamic", DYNAMIC_FIELDS)
+
+
+def run(cfg: MemberRun, args) -> None:
+    summary = train_member("pretrain", args.model, args.seed, cfg.field, cfg.train, cfg.data, args.scene,
+                           lr_param="pretrain.train.lr")
+    print(f"pretrain@{args.model}-{args.seed}: " + json.dumps(asdict(summary)))
 
 
 if __name__ == "__main__":
-    main()
+    stage_main(parser, configure, run)

@@ -4,26 +4,27 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from nerfpipe.config import DynamicSceneConfig, ImageDataConfig, StaticSceneConfig, build, load_params, load_section
-from nerfpipe.report import build_report
+from nerfpipe.cli import stage_main
+from nerfpipe.report import build_report, data_summary
 
 
-def main(argv: list[str] | None = None) -> None:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--params", default="params.yaml")
     ap.add_argument("--tables", default="reports/tables")
     ap.add_argument("--out", default="reports/report.md")
-    args = ap.parse_args(argv)
-    params = load_params(args.params)
-    image = build(ImageDataConfig, {k: params["data"][k] for k in ("image", "image_size")}, "data")
-    static = load_section(StaticSceneConfig, "data.static", params)
-    dynamic = load_section(DynamicSceneConfig, "data.dynamic", params)
-    summary = {"2D image": f"{image.image} at {image.image_size} px",
-               "static scene": f"{static.source} at {static.resolution} px",
-               "dynamic scene": f"{dynamic.source} at {dynamic.resolution} px (test split: {dynamic.test_split})"}
+    return ap
+
+
+def configure(params, args) -> None:
+    return None    # everything the report says comes from its input files
+
+
+def run(cfg, args) -> None:
+    summary = data_summary(Path("data/image/info.json"), Path("data/scenes/static/scene_info.json"),
+                           Path("data/scenes/dynamic/scene_info.json"))
     Path(args.out).write_text(build_report(Path(args.tables), summary))
     print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":
-    main()
+    stage_main(parser, configure, run)

@@ -3,22 +3,29 @@ from __future__ import annotations
 
 import argparse
 
-from nerfpipe.config import DynamicSceneConfig, StaticSceneConfig, load_section
+from nerfpipe.cli import stage_main
+from nerfpipe.config import load_section
+from nerfpipe.config.scenes import SceneLoadConfig
 from nerfpipe.scenes.figure import scenes_figure
 
 
-def main(argv: list[str] | None = None) -> None:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--params", default="params.yaml")
     ap.add_argument("--static", default="data/scenes/static")
     ap.add_argument("--dynamic", default="data/scenes/dynamic")
     ap.add_argument("--out", default="reports/figures/scenes.png")
-    args = ap.parse_args(argv)
-    # the load resolution of each scene (a real 400 px scene is shown as it is trained on)
-    res = min(load_section(StaticSceneConfig, "data.static", params_file=args.params).resolution,
-              load_section(DynamicSceneConfig, "data.dynamic", params_file=args.params).resolution)
-    print(scenes_figure(args.static, args.dynamic, args.out, resolution=res))
+    return ap
+
+
+def configure(params, args) -> int:
+    # shown at the smaller load resolution of the two scenes (a real 400 px scene as it is trained on)
+    return min(load_section(SceneLoadConfig, key, params, keys=("resolution",), strict=False).resolution
+               for key in ("data.static", "data.dynamic"))
+
+
+def run(resolution: int, args) -> None:
+    print(scenes_figure(args.static, args.dynamic, args.out, resolution=resolution))
 
 
 if __name__ == "__main__":
-    main()
+    stage_main(parser, configure, run)

@@ -1,28 +1,32 @@
-"""Stage train_static@<variant>: train one static NeRF variant (report Sec. 3) on data/scenes/static."""
+"""Stage train_static@<variant>-<seed>: train one static NeRF variant (report Sec. 3) on data/scenes/static."""
 from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import asdict
 
-from nerfpipe.config import StaticSceneConfig, TrainStaticConfig, load_params, load_section
-from nerfpipe.pipeline import pick_member, train_member
+from nerfpipe.cli import stage_main
+from nerfpipe.config.nerf import STATIC_FIELDS, MemberRun, member_run
+from nerfpipe.train import train_member
 
 
-def main(argv: list[str] | None = None) -> None:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--variant", required=True, help="a key of train_static.variants")
-    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--seed", type=int, required=True)
     ap.add_argument("--scene", default="data/scenes/static")
-    ap.add_argument("--out", default="runs/static")
-    ap.add_argument("--logs", default="logs/train_static")
-    args = ap.parse_args(argv)
-    params = load_params(args.params)
-    cfg = load_section(TrainStaticConfig, "train_static", params)
-    field = pick_member(cfg.variants, args.variant, "train_static.variants")
-    data_cfg = load_section(StaticSceneConfig, "data.static", params)
-    summary = train_member(args.variant, field, cfg.train, data_cfg, args.scene, args.out, args.logs)
-    print(f"train_static@{args.variant}: " + json.dumps(summary.__dict__))
+    return ap
+
+
+def configure(params, args) -> MemberRun:
+    return member_run(params, "train_static", "variants", args.variant, "data.static", STATIC_FIELDS)
+
+
+def run(cfg: MemberRun, args) -> None:
+    summary = train_member("train_static", args.variant, args.seed, cfg.field, cfg.train, cfg.data, args.scene,
+                           lr_param="train_static.train.lr")
+    print(f"train_static@{args.variant}-{args.seed}: " + json.dumps(asdict(summary)))
 
 
 if __name__ == "__main__":
-    main()
+    stage_main(parser, configure, run)

@@ -1,6 +1,7 @@
 """Run the real dvc.yaml in a temporary copy of the repo with tiny params."""
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -11,17 +12,42 @@ import yaml
 from nerfpipe.workspace import copy_workspace
 from tests.conftest import REPO
 
+TINY_TRAIN = dict(steps=6, batch_rays=64, precision="fp32", eval_every=3, eval_views=1, checkpoint_every=2,
+                  log_every=2, chunk=1024, grid_update_every=2)
+TINY_FIELD = dict(depth=2, width=16, skips=[], n_coarse=16, grid_resolution=8)
+TINY_EVAL = dict(precision="fp32", chunk=1024, max_views=0, gif_frames=2, gif_resolution=16)
+
 
 def copy_repo(dest: Path) -> Path:
     return copy_workspace(REPO, dest)
 
 
+def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
+    """Shrink every stage of params.yaml to seconds (keys and structure as committed)."""
+    seeds = [0] if seeds is None else seeds
+    for key in ("static", "dynamic"):
+        p["data"][key].update(resolution=16, n_train=12, n_val=2, n_test=2, supersample=1)
+    p["data"]["image"], p["data"]["image_size"] = "checkerboard", 32
+    p["ablate2d"]["seeds"] = seeds
+    p["ablate2d"]["train"].update(epochs=25, batch_size=128, lr=3e-3, lr_final=3e-4, precision="fp32", log_every=4)
+    p["ablate2d"]["configs"] = {"pe": {"layers": 2, "width": 64, "freqs": 5, "pe": True},
+                                "nope": {"layers": 2, "width": 64, "freqs": 5, "pe": False}}
+    for stage in ("train_static", "pretrain"):
+        p[stage]["seeds"] = seeds
+        p[stage]["train"].update(TINY_TRAIN)
+        p[stage]["defaults"].update(TINY_FIELD)
+    p["train_static"]["variants"]["nerf5d_hier"].update(n_coarse=8, n_fine=8)
+    p["pretrain"]["models"]["dnerf"].update(deform_depth=2, deform_width=16)
+    for stage in ("eval_static", "eval_pretrain"):
+        p[stage].update(TINY_EVAL)
+
+
 def env_for(repo: Path) -> dict:
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
-    env["PYTHONPATH"] = str(repo)          # the copy's nerfpipe, not the editable install's
     env["DVC_NO_ANALYTICS"] = "1"
     env["PYTHONUNBUFFERED"] = "1"
+    env.pop("PYTHONPATH", None)            # `python -m stages.x` imports the copy's own nerfpipe (cwd first)
     return env
 
 
@@ -35,6 +61,15 @@ def dvc(repo: Path, *args: str, check: bool = True, env: dict | None = None) -> 
 
 def ran_stages(output: str) -> list[str]:
     return [line.split("'")[1] for line in output.splitlines() if line.startswith("Running stage '")]
+
+
+def stale_stages(repo: Path, *targets: str) -> set[str]:
+    return set(json.loads(dvc(repo, "status", *targets, "--with-deps", "--json").stdout))
+
+
+def lock_hash(repo: Path, stage: str, out: str) -> str:
+    lock = yaml.safe_load((repo / "dvc.lock").read_text())["stages"][stage]
+    return next(o["md5"] for o in lock["outs"] if o["path"] == out)
 
 
 def edit_params(repo: Path, edit) -> None:

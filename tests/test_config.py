@@ -1,46 +1,40 @@
+import math
+
 import pytest
 import yaml
 
-from nerfpipe.config import Ablate2DConfig, ConfigError, Fit2DTrainConfig, build, load_section
+from nerfpipe.config import ConfigError, build, load_list, load_section, member_names
+from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
+from nerfpipe.config.nerf import FieldConfig
 from tests.conftest import REPO
 
 
-def _ablate(**overrides):
-    raw = {"train": {}, "configs": {"l5": {"layers": 5, "width": 1024, "freqs": 10, "pe": True}}}
-    for key, value in overrides.items():
-        node = raw
-        *parents, leaf = key.split(".")
-        for p in parents:
-            node = node[p]
-        node[leaf] = value
-    return build(Ablate2DConfig, raw, "ablate2d")
-
-
-def test_repo_params_are_valid():
-    cfg = load_section(Ablate2DConfig, "ablate2d", params_file=REPO / "params.yaml")
-    assert set(cfg.configs) == {"l3", "l4", "l5", "w64", "w256", "f2", "f5", "nope"}
-    assert cfg.configs["nope"].pe is False and cfg.train.epochs == 40
+def _model(**kw):
+    return build(Fit2DModelConfig, {"layers": 5, "width": 1024, "freqs": 10, "pe": True, **kw}, "ablate2d.configs.l5")
 
 
 def test_unknown_key_names_path():
     with pytest.raises(ConfigError, match=r"ablate2d\.configs\.l5\.widht: unknown key; allowed keys: layers, width"):
-        _ablate(**{"configs.l5.widht": 3})
+        _model(widht=3)
 
 
 def test_wrong_type_names_path_value_and_expectation():
     with pytest.raises(ConfigError, match=r"ablate2d\.configs\.l5\.width: got 'wide' \(str\), expected an integer"):
-        _ablate(**{"configs.l5.width": "wide"})
+        _model(width="wide")
     with pytest.raises(ConfigError, match=r"ablate2d\.configs\.l5\.pe: got 1 \(int\), expected true/false"):
-        _ablate(**{"configs.l5.pe": 1})
+        _model(pe=1)
 
 
-def test_out_of_range_names_allowed_range():
+def test_out_of_range_and_non_finite_name_what_is_allowed():
     with pytest.raises(ConfigError, match=r"ablate2d\.configs\.l5\.width: got 0, allowed: >= 1 and <= 8192"):
-        _ablate(**{"configs.l5.width": 0})
+        _model(width=0)
     with pytest.raises(ConfigError, match=r"ablate2d\.train\.lr: got -0\.1, allowed: > 0\.0"):
-        _ablate(**{"train.lr": -0.1})
+        build(Fit2DTrainConfig, {"lr": -0.1}, "ablate2d.train")
     with pytest.raises(ConfigError, match=r"ablate2d\.train\.precision: got 'fp16', allowed: 'fp32', 'bf16'"):
-        _ablate(**{"train.precision": "fp16"})
+        build(Fit2DTrainConfig, {"precision": "fp16"}, "ablate2d.train")
+    for bad in (math.nan, math.inf, "nan", yaml.safe_load("x: .inf")["x"]):
+        with pytest.raises(ConfigError, match=r"ablate2d\.train\.lr: got .*, expected a finite number"):
+            build(Fit2DTrainConfig, {"lr": bad}, "ablate2d.train")
 
 
 def test_yaml_exponent_without_dot_is_a_number():
@@ -49,15 +43,60 @@ def test_yaml_exponent_without_dot_is_a_number():
     assert build(Fit2DTrainConfig, raw, "ablate2d.train").lr == pytest.approx(1e-3)
 
 
+def test_strict_loading_refuses_a_code_default():
+    params = {"ablate2d": {"train": {"epochs": 3, "batch_size": 8, "lr": 1e-3, "lr_final": 1e-4, "precision": "fp32"}}}
+    with pytest.raises(ConfigError, match=r"ablate2d\.train\.log_every: missing; every knob that shapes a result is "
+                                          r"a param"):
+        load_section(Fit2DTrainConfig, "ablate2d.train", params)
+    # library callers may lean on defaults
+    assert load_section(Fit2DTrainConfig, "ablate2d.train", params, strict=False).log_every == 10
+
+
+def test_member_defaults_are_merged_and_keys_restricted():
+    params = {"s": {"defaults": {"field": "nerf5d", "depth": 4, "width": 64, "skips": []},
+                    "variants": {"a": {"width": 32}}}}
+    cfg = load_section(FieldConfig, "s.variants.a", params, defaults="s.defaults", strict=False)
+    assert (cfg.depth, cfg.width, cfg.field) == (4, 32, "nerf5d")
+    only = load_section(Fit2DModelConfig, "m", {"m": {"layers": 2, "width": 3, "freqs": 1, "pe": True}},
+                        keys=("layers", "width"), strict=False)
+    assert (only.layers, only.width, only.freqs) == (2, 3, Fit2DModelConfig().freqs)
+
+
+def test_field_config_kind_checks():
+    base = {"field": "nerf5d", "depth": 4, "skips": [], "point_sampler": "occupancy", "n_fine": 0}
+    with pytest.raises(ConfigError, match=r"v\.time_freqs: only tnerf and dnerf use it; remove it for field 'nerf5d'"):
+        build(FieldConfig, {**base, "time_freqs": 4}, "v")
+    with pytest.raises(ConfigError, match=r"v\.deform_depth: missing; field 'dnerf' needs it"):
+        build(FieldConfig, {**base, "field": "dnerf", "time_freqs": 4}, "v")
+    with pytest.raises(ConfigError, match=r"v\.skips: \[4\] out of range.*allowed: 0 \.\. 2 for depth 4"):
+        build(FieldConfig, {**base, "skips": [4]}, "v")
+
+
+def test_lists_and_member_names():
+    assert load_list("p.seeds", {"p": {"seeds": [0, 3]}}) == (0, 3)
+    with pytest.raises(ConfigError, match=r"p\.seeds: \[1, 1\] has repeated entries"):
+        load_list("p.seeds", {"p": {"seeds": [1, 1]}})
+    with pytest.raises(ConfigError, match=r"p\.seeds: empty"):
+        load_list("p.seeds", {"p": {"seeds": []}})
+    with pytest.raises(ConfigError, match=r"p\.v: key 'a-b' must be a name of letters, digits or '_'"):
+        member_names("p.v", {"p": {"v": {"a-b": {}}}})
+
+
 def test_missing_section_and_file(tmp_path):
     (tmp_path / "params.yaml").write_text("data: {}\n")
     with pytest.raises(ConfigError, match="ablate2d: missing section"):
-        load_section(Ablate2DConfig, "ablate2d", params_file=tmp_path / "params.yaml")
+        load_section(Fit2DTrainConfig, "ablate2d.train", params_file=tmp_path / "params.yaml")
     with pytest.raises(ConfigError, match="params file not found"):
-        load_section(Ablate2DConfig, "ablate2d", params_file=tmp_path / "nope.yaml")
+        load_section(Fit2DTrainConfig, "ablate2d.train", params_file=tmp_path / "nope.yaml")
 
 
 def test_configs_are_frozen():
-    cfg = _ablate()
+    cfg = _model()
     with pytest.raises(Exception):
-        cfg.train.epochs = 3
+        cfg.width = 3
+
+
+def test_every_stage_of_the_repo_builds_its_config_strictly():
+    # configure() of every stage on the committed params.yaml: the full check of every knob, no data read
+    from tests.dvc_checks import params_problems
+    assert params_problems(REPO) == []

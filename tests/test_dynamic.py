@@ -5,10 +5,12 @@ import math
 import pytest
 import torch
 
-from nerfpipe.config import ConfigError, FieldConfig, NeRFTrainConfig, PretrainConfig, build
+from nerfpipe.config import ConfigError, load_section
+from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
 from nerfpipe.data import load_scene
 from nerfpipe.evaluate import evaluate_run
-from nerfpipe.train import load_fields, train_nerf
+from nerfpipe.model import load_model
+from nerfpipe.train import train_nerf
 from tests.resume_utils import full_and_resumed
 
 CPU = torch.device("cpu")
@@ -33,14 +35,15 @@ def test_time_aware_models_beat_static_nerf_on_moving_pixels(small_dynamic_scene
     assert test.masks is not None and test.masks.any()
     cfg = NeRFTrainConfig(steps=1500, batch_rays=512, lr=4e-3, lr_final=4e-4, precision="fp32", eval_every=10_000,
                           grid_update_every=8)
-    common = dict(depth=3, width=64, skips=(), xyz_freqs=6, dir_freqs=2, n_coarse=64, n_fine=0, sampler="occupancy",
-                  grid_resolution=48)
+    common = dict(depth=3, width=64, skips=(), xyz_freqs=6, dir_freqs=2, n_coarse=64, n_fine=0,
+                  point_sampler="occupancy", grid_resolution=48)
     fields = {"static": FieldConfig(field="nerf5d", **common),
               "tnerf": FieldConfig(field="tnerf", time_freqs=4, **common),
-              "dnerf": FieldConfig(field="dnerf", time_freqs=4, deform_depth=3, deform_width=64, **common)}
+              "dnerf": FieldConfig(field="dnerf", time_freqs=4, deform_depth=3, deform_width=64, deform_skips=(),
+                                   **common)}
     moving = {}
     for name, field in fields.items():
-        train_nerf(field, cfg, train, val, tmp_path / name, device=CPU, progress=False)
+        train_nerf(field, cfg, train, val, tmp_path / name, seed=0, device=CPU, progress=False)
         moving[name] = evaluate_run(tmp_path / name, test, CPU, precision="fp32", chunk=4096)[0]["psnr_moving"]
     assert all(math.isfinite(v) for v in moving.values()), moving
     assert moving["tnerf"] > moving["static"] + 0.3, moving
@@ -50,12 +53,12 @@ def test_time_aware_models_beat_static_nerf_on_moving_pixels(small_dynamic_scene
 def test_dnerf_kill_and_resume(tiny_dynamic_scene, tmp_path, monkeypatch):
     train = load_scene(tiny_dynamic_scene, "train", require_time=True)
     val = load_scene(tiny_dynamic_scene, "val", require_time=True)
-    field = FieldConfig(field="dnerf", depth=2, width=16, skips=(), deform_depth=2, deform_width=16, n_coarse=8,
-                        n_fine=8)
+    field = FieldConfig(field="dnerf", depth=2, width=16, skips=(), time_freqs=4, deform_depth=2, deform_width=16,
+                        deform_skips=(), n_coarse=8, n_fine=8)
     cfg = NeRFTrainConfig(steps=12, batch_rays=64, precision="fp32", checkpoint_every=4, eval_every=6)
     full_and_resumed(field, cfg, train, val, tmp_path, monkeypatch, stop_after=8)
-    a, _, _ = load_fields(tmp_path / "full", CPU)
-    b, _, _ = load_fields(tmp_path / "killed", CPU)
+    a, _ = load_model(tmp_path / "full", CPU)
+    b, _ = load_model(tmp_path / "killed", CPU)
     assert all(torch.equal(p, q) for p, q in zip(a.parameters(), b.parameters()))
 
 
@@ -63,13 +66,21 @@ def test_one_time_per_batch_needs_a_dynamic_field(tiny_static_scene, tmp_path):
     data = load_scene(tiny_static_scene, "train")
     with pytest.raises(ValueError, match="one_time_per_batch applies to dynamic fields"):
         train_nerf(FieldConfig(field="nerf5d", depth=2, width=8, skips=()), NeRFTrainConfig(one_time_per_batch=True),
-                   data, data, tmp_path, device=CPU)
+                   data, data, tmp_path, seed=0, device=CPU)
 
 
 def test_pretrain_config_errors():
-    with pytest.raises(ConfigError, match=r"pretrain\.models\.dnerf\.field: got 'dnerf3', allowed: 'nerf5d'"):
-        build(PretrainConfig, {"models": {"dnerf": {"field": "dnerf3"}}}, "pretrain")
-    with pytest.raises(ConfigError, match=r"pretrain\.models\.tnerf\.fine_network: true needs n_fine > 0"):
-        build(PretrainConfig, {"models": {"tnerf": {"field": "tnerf", "fine_network": True}}}, "pretrain")
-    with pytest.raises(ConfigError, match=r"pretrain\.models: empty"):
-        build(PretrainConfig, {"models": {}}, "pretrain")
+    from tests.conftest import REPO
+    import yaml
+    params = yaml.safe_load((REPO / "params.yaml").read_text())
+
+    def member(**kw):
+        edited = {**params, "pretrain": {**params["pretrain"], "models": {"m": kw}}}
+        return load_section(FieldConfig, "pretrain.models.m", edited, defaults="pretrain.defaults")
+
+    with pytest.raises(ConfigError, match=r"pretrain\.models\.m\.field: got 'dnerf3', allowed: 'nerf5d'"):
+        member(field="dnerf3")
+    with pytest.raises(ConfigError, match=r"pretrain\.models\.m\.fine_network: true needs n_fine > 0"):
+        member(field="tnerf", time_freqs=4, point_sampler="hierarchical", fine_network=True)
+    with pytest.raises(ConfigError, match=r"pretrain\.models\.m\.field: missing"):
+        member()

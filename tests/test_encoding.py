@@ -5,7 +5,7 @@ import torch
 
 from nerfpipe.encoding import REFERENCE_BASE, PositionalEncoding, encoded_dim, positional_encoding
 from nerfpipe.fields import NeRFField
-from nerfpipe.mlp import MLP, count_parameters
+from nerfpipe.mlp import MLP
 
 
 def test_dims_match_report_counts():
@@ -32,7 +32,7 @@ def test_reference_code_base_has_no_pi():
     r = math.sqrt(0.5)
     assert positional_encoding(x, 2, include_input=False, base=REFERENCE_BASE)[0].tolist() == pytest.approx(
         [r, r, 1.0, 0.0], abs=1e-6)
-    field = NeRFField(depth=1, width=8, xyz_freqs=3, dir_freqs=1)
+    field = NeRFField(depth=1, width=8, skips=(), xyz_freqs=3, dir_freqs=1)
     assert field.xyz_enc.base == REFERENCE_BASE and field.dir_enc.base == REFERENCE_BASE
     with pytest.raises(ValueError, match="base must be > 0"):
         positional_encoding(x, 2, base=0.0)
@@ -60,17 +60,34 @@ def test_bad_input_messages():
         positional_encoding(torch.zeros(2, 3), -1)
 
 
-def test_mlp_parameter_count_and_skip():
-    mlp = MLP(10, 3, depth=3, width=8, skips=(2,))
-    # layer0 10*8+8, layer1 8*8+8, layer2 (8+10)*8+8 (skip), head 8*3+3
-    assert count_parameters(mlp) == (10 * 8 + 8) + (8 * 8 + 8) + (18 * 8 + 8) + (8 * 3 + 3)
-    assert mlp(torch.randn(4, 10)).shape == (4, 3)
+def test_skip_joins_the_input_after_the_named_layer_as_nerf_pytorch():
+    # nerf-pytorch: for i, l in enumerate(pts_linears): h = relu(l(h)); if i in skips: h = cat([input_pts, h]).
+    # So skips=(4,) in an 8-layer trunk gives the SIXTH linear layer in_features = width + in_dim.
+    mlp = MLP(63, None, depth=8, width=256, skips=(4,))
+    assert [layer.in_features for layer in mlp.layers] == [63, 256, 256, 256, 256, 256 + 63, 256, 256]
+    with pytest.raises(ValueError, match="skip indices must lie in 0..6"):
+        MLP(63, None, depth=8, width=256, skips=(7,))   # no layer after the last one
+
+
+def test_skip_forward_matches_a_hand_written_network():
+    torch.manual_seed(0)
+    mlp = MLP(5, 3, depth=3, width=4, skips=(1,), skip_dim=2)
+    x = torch.randn(6, 5)
+    L = mlp.layers
+    h = torch.relu(x @ L[0].weight.T + L[0].bias)
+    h = torch.relu(h @ L[1].weight.T + L[1].bias)
+    h = torch.cat([x[:, :2], h], dim=-1)                          # only the first skip_dim inputs rejoin
+    h = torch.relu(h @ L[2].weight.T + L[2].bias)
+    expected = h @ mlp.head.weight.T + mlp.head.bias
+    torch.testing.assert_close(mlp(x), expected)
+    assert L[2].in_features == 4 + 2
+
+
+def test_out_activation_is_applied_to_the_head():
+    torch.manual_seed(1)
+    plain = MLP(2, 3, depth=2, width=16, out_activation="none")
+    squashed = MLP(2, 3, depth=2, width=16, out_activation="sigmoid")
+    squashed.load_state_dict(plain.state_dict())
+    x = torch.randn(50, 2) * 10
+    torch.testing.assert_close(squashed(x), torch.sigmoid(plain(x)))
     assert MLP(10, None, depth=2, width=8)(torch.randn(4, 10)).shape == (4, 8)
-    with pytest.raises(ValueError, match="skip indices"):
-        MLP(10, 3, depth=3, width=8, skips=(3,))
-
-
-def test_sigmoid_head_range():
-    mlp = MLP(2, 3, depth=2, width=16, out_activation="sigmoid")
-    y = mlp(torch.randn(100, 2) * 10).detach()
-    assert float(y.min()) >= 0.0 and float(y.max()) <= 1.0

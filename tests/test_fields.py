@@ -25,15 +25,24 @@ def _linear(i, o):
     return i * o + o
 
 
-def test_nerf5d_report_parameter_count_by_hand():
+def test_nerf5d_report_parameter_count_and_skip_layer_by_hand():
     # PE(x): 3 + 3*2*10 = 63, PE(d): 3 + 3*2*4 = 27 (identity term included, as nerf-pytorch)
     x_dim, d_dim, w = 3 + 3 * 2 * 10, 3 + 3 * 2 * 4, 256
-    trunk = _linear(x_dim, w) + 3 * _linear(w, w) + _linear(w + x_dim, w) + 3 * _linear(w, w)   # skip at layer 5
+    trunk = _linear(x_dim, w) + 4 * _linear(w, w) + _linear(w + x_dim, w) + 2 * _linear(w, w)   # 6th layer: skip
     heads = _linear(w, 1) + _linear(w, w) + _linear(w + d_dim, w // 2) + _linear(w // 2, 3)
     expected = trunk + heads
     assert expected == 595_844                      # nerf-pytorch's coarse model count
     field = make_field("nerf5d")
     assert sum(p.numel() for p in field.parameters()) == expected
+    # a count cannot tell where the skip is: nerf-pytorch feeds [x, h] to the sixth linear layer (index 5)
+    assert [layer.in_features for layer in field.trunk.layers] == [x_dim] + [w] * 4 + [w + x_dim] + [w] * 2
+
+
+def test_dnerf_deformation_skip_rejoins_encoded_x_only():
+    # official D-NeRF create_time_net: in_channels += input_ch (PE(x) only, not PE(t)) after layer i in skips
+    f = make_field("dnerf", depth=8, width=64, deform_depth=8, deform_width=32, deform_skips=(4,), time_freqs=10)
+    x_dim, t_dim = 63, 1 + 2 * 10
+    assert [layer.in_features for layer in f.deform.layers] == [x_dim + t_dim] + [32] * 4 + [32 + x_dim] + [32] * 2
 
 
 def test_nerf3d_and_nope_and_tnerf_parameter_counts_by_hand():
@@ -153,7 +162,8 @@ def test_dnerf_deformation_moves_the_canonical_query():
 
 def test_dnerf_needs_a_static_canonical_and_make_field_rejects_unknown_kinds():
     with pytest.raises(ValueError, match="must be static"):
-        DNeRFField(NeRFField(depth=2, width=8, time_freqs=2), deform_depth=2, deform_width=8)
+        DNeRFField(NeRFField(depth=2, width=8, skips=(), time_freqs=2), deform_depth=2, deform_width=8,
+                   deform_skips=())
     with pytest.raises(ValueError, match="unknown field kind 'nerf6d'.*nerf5d"):
         make_field("nerf6d")
     with pytest.raises(TypeError, match="make_field\\('nerf5d'\\)"):

@@ -2,8 +2,10 @@ import numpy as np
 import pytest
 import torch
 
-from nerfpipe.config import ConfigError, Fit2DModelConfig, Fit2DTrainConfig
-from nerfpipe.image2d import ImageField, fit_image, load_source_image, pixel_coordinates
+from nerfpipe.config import ConfigError
+from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
+from nerfpipe.fit2d import ImageField, fit_image, pixel_coordinates
+from nerfpipe.images import load_source_image
 
 CPU = torch.device("cpu")
 
@@ -28,22 +30,25 @@ def test_field_input_dims():
 
 def test_same_seed_same_psnr_and_pe_beats_raw():
     img = _checker()
-    train = Fit2DTrainConfig(epochs=30, batch_size=64, lr=3e-3, lr_final=3e-4, precision="fp32", seed=3)
+    train = Fit2DTrainConfig(epochs=30, batch_size=64, lr=3e-3, lr_final=3e-4, precision="fp32")
     pe = Fit2DModelConfig(layers=2, width=64, freqs=4, pe=True)
-    a = fit_image(img, pe, train, device=CPU, progress=False)
-    b = fit_image(img, pe, train, device=CPU, progress=False)
-    assert abs(a.psnr - b.psnr) < 1e-6
-    raw = fit_image(img, Fit2DModelConfig(layers=2, width=64, freqs=4, pe=False), train, device=CPU, progress=False)
+    a = fit_image(img, pe, train, seed=3, device=CPU, progress=False)
+    b = fit_image(img, pe, train, seed=3, device=CPU, progress=False)
+    assert a.psnr == b.psnr and np.array_equal(a.recon, b.recon)
+    other = fit_image(img, pe, train, seed=4, device=CPU, progress=False)
+    assert not np.array_equal(a.recon, other.recon)              # the seed is used
+    raw = fit_image(img, Fit2DModelConfig(layers=2, width=64, freqs=4, pe=False), train, seed=3, device=CPU,
+                    progress=False)
     assert a.psnr > raw.psnr + 3.0
 
 
 def test_killed_run_resumes_to_same_result(tmp_path, monkeypatch):
     img = _checker()
     model = Fit2DModelConfig(layers=2, width=32, freqs=3, pe=True)
-    train = Fit2DTrainConfig(epochs=6, batch_size=64, precision="fp32", seed=1, log_every=1)
-    full = fit_image(img, model, train, device=CPU, progress=False)
+    train = Fit2DTrainConfig(epochs=6, batch_size=64, precision="fp32", log_every=1)
+    full = fit_image(img, model, train, seed=1, device=CPU, progress=False)
 
-    ckpt = tmp_path / "ckpt.pt"
+    ckpt = tmp_path / "ckpt"
     calls = {"n": 0}
     real_step = torch.optim.Adam.step
 
@@ -55,19 +60,24 @@ def test_killed_run_resumes_to_same_result(tmp_path, monkeypatch):
 
     monkeypatch.setattr(torch.optim.Adam, "step", dying_step)
     with pytest.raises(KeyboardInterrupt):
-        fit_image(img, model, train, device=CPU, progress=False, checkpoint_path=ckpt, log_path=tmp_path / "log.tsv")
+        fit_image(img, model, train, seed=1, device=CPU, progress=False, resume_dir=ckpt, log_path=tmp_path / "log.tsv")
     monkeypatch.setattr(torch.optim.Adam, "step", real_step)
-    assert torch.load(ckpt, weights_only=False)["epoch"] == 3
-    resumed = fit_image(img, model, train, device=CPU, progress=False, checkpoint_path=ckpt, log_path=tmp_path / "log.tsv")
+    assert torch.load(ckpt / "checkpoint.pt", weights_only=False)["step"] == 3
+    (tmp_path / "log.tsv").unlink()                  # DVC deletes the log output before rerunning the stage
+    resumed = fit_image(img, model, train, seed=1, device=CPU, progress=False, resume_dir=ckpt,
+                        log_path=tmp_path / "log.tsv")
     assert resumed.psnr == pytest.approx(full.psnr, abs=1e-6)
     steps = [int(line.split("\t")[0]) for line in (tmp_path / "log.tsv").read_text().splitlines()[1:]]
     assert steps == list(range(1, 6 * 4 + 1))   # the curve continues without duplicated rows
 
 
-def test_image_source_errors():
+def test_image_source_errors(tmp_path):
     with pytest.raises(ConfigError, match="data.image: 'no_such_image' is neither"):
         load_source_image("no_such_image", 16)
     with pytest.raises(ConfigError, match="not found"):
         load_source_image("missing/file.png", 16)
+    (tmp_path / "notes.png").write_text("not a png")
+    with pytest.raises(ConfigError, match=r"data.image: '.*notes.png' is not a readable image"):
+        load_source_image(str(tmp_path / "notes.png"), 16)
     img = load_source_image("camera", 24)   # grayscale becomes RGB
     assert img.shape == (24, 24, 3) and img.dtype == np.float32 and 0 <= img.min() <= img.max() <= 1

@@ -8,7 +8,8 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from nerfpipe.config import ConfigError, DynamicSceneConfig, StaticSceneConfig, build
+from nerfpipe.config import ConfigError, build
+from nerfpipe.config.scenes import DynamicSceneConfig, StaticSceneConfig
 from nerfpipe.data import SceneError, area_resize, file_split_for, load_scene, resize_rgba, resolve_scene_root
 
 CAX = 0.6911112070083618
@@ -69,6 +70,30 @@ def test_round_trip_composite_poses_times(scene):
     assert tuple(t["images"].shape) == (3, 8, 8, 3) and "times" in t
 
 
+def test_each_frame_keeps_its_own_image_pose_and_time(tmp_path):
+    # frames listed out of name order and out of time order, each image painted with its own time: a loader that
+    # sorted files, reordered frames or paired a frame with its neighbour's image, pose or time would fail here
+    names, times = ["r_10", "r_2", "r_0", "r_7"], [0.75, 0.0, 1.0, 0.25]
+    (tmp_path / "train").mkdir()
+    frames = []
+    for k, (name, t) in enumerate(zip(names, times)):
+        img = np.zeros((4, 4, 4), np.uint8)
+        img[..., :3], img[..., 3] = int(round(255 * t)), 255
+        iio.imwrite(tmp_path / "train" / f"{name}.png", img)
+        pose = np.eye(4)
+        pose[:3, 3] = [t, 2 * t + 1, -t]                      # the camera centre also encodes the time
+        frames.append({"file_path": f"./train/{name}", "time": t, "transform_matrix": pose.tolist()})
+    (tmp_path / "transforms_train.json").write_text(json.dumps({"camera_angle_x": CAX, "frames": frames}))
+    d = load_scene(tmp_path, "train", require_time=True)
+    assert [Path(f).stem for f in d.file_paths] == names
+    for i in range(4):
+        assert d.images[i].mean() == pytest.approx(round(255 * d.times[i]) / 255, abs=1e-6)
+        assert np.allclose(d.poses[i][:3, 3], [d.times[i], 2 * d.times[i] + 1, -d.times[i]])
+    picked = load_scene(tmp_path, "train", indices=[3, 1], require_time=True)
+    assert picked.frame_indices == (3, 1) and [Path(f).stem for f in picked.file_paths] == ["r_7", "r_2"]
+    assert picked.images[0].mean() == pytest.approx(round(255 * 0.25) / 255, abs=1e-6)
+
+
 def test_frame_selection_and_test_split(scene):
     root, _ = scene
     d = load_scene(root, "train", indices=[2, 0])
@@ -89,10 +114,10 @@ def test_pointer_file(scene, tmp_path_factory):
     ptr = tmp_path_factory.mktemp("ptr") / "scenes" / "static"
     ptr.mkdir(parents=True)
     import os
-    (ptr / "scene.json").write_text(json.dumps({"root": os.path.relpath(root, ptr), "test_split": "val"}))
-    assert resolve_scene_root(ptr).root == root.resolve()
-    d = load_scene(ptr, "test")
-    assert d.file_split == "val" and d.root == root.resolve()
+    (ptr / "scene.json").write_text(json.dumps({"root": os.path.relpath(root, ptr)}))
+    assert resolve_scene_root(ptr) == root.resolve()
+    d = load_scene(ptr, "test", test_split="val")
+    assert d.file_split == "val" and d.root == root.resolve() and d.file_paths[0] == str(root.resolve() / "val/r_0.png")
     (ptr / "scene.json").write_text(json.dumps({"root": "../nowhere"}))
     with pytest.raises(SceneError, match="nowhere.*not found"):
         load_scene(ptr, "train")
@@ -189,15 +214,15 @@ def test_image_size_mismatch(tmp_path):
 # ---------------------------------------------------------------- config
 
 def test_scene_config_source_checked_at_config_time(tmp_path, scene):
-    assert build(StaticSceneConfig, {}, "data.static").source == "procedural"
-    assert build(DynamicSceneConfig, {"n_test": 4}, "data.dynamic").n_test == 4
+    # a static scene may have one training view; a dynamic one needs two times to span [0, 1]
+    build(StaticSceneConfig, {"n_train": 1}, "data.static")
+    with pytest.raises(ConfigError, match=r"data\.dynamic\.n_train: got 1, allowed: >= 2"):
+        build(DynamicSceneConfig, {"n_train": 1}, "data.dynamic")
     with pytest.raises(ConfigError, match=r"data.static.source: got '.*missing'.*not a folder"):
         build(StaticSceneConfig, {"source": str(tmp_path / "missing")}, "data.static")
     (tmp_path / "empty").mkdir()
     with pytest.raises(ConfigError, match=r"data.dynamic.source: .*no transforms_train.json"):
         build(DynamicSceneConfig, {"source": str(tmp_path / "empty")}, "data.dynamic")
-    root, _ = scene
-    assert build(DynamicSceneConfig, {"source": str(root), "test_split": "val"}, "data.dynamic").test_split == "val"
     with pytest.raises(ConfigError, match=r"data.static.test_split: got 'train'"):
         build(StaticSceneConfig, {"test_split": "train"}, "data.static")
 
@@ -210,7 +235,14 @@ def test_make_scene_pointer_for_real_source(scene, tmp_path_factory):
     summary = make_scene(cfg, out, dynamic=True, progress=False)
     assert summary["counts"] == {"train": 3, "val": 1, "test": 2}
     assert sorted(p.name for p in out.iterdir()) == ["scene.json", "scene_info.json"]   # no copied images
-    assert load_scene(out, "test").file_split == "val"
+    import os
+    assert json.loads((out / "scene.json").read_text()) == {"root": os.path.relpath(root.resolve(), out.resolve())}
+    assert load_scene(out, "test", test_split="val").file_split == "val"
+    # the test split is checked but not written: choosing another leaves the folder (and training) unchanged
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    make_scene(build(DynamicSceneConfig, {"source": str(root), "test_split": "test", "resolution": 8}, "data.dynamic"),
+               out, dynamic=True, progress=False)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
 # ---------------------------------------------------------------- real data (read only JSON + a few images)
@@ -226,7 +258,7 @@ def test_real_nerf_synthetic_lego(shared_datasets):
     assert 0.05 < d.alpha.mean() < 0.6 and d.images.max() <= 1.0
     from nerfpipe.data import read_transforms
     import torch
-    from nerfpipe.rays import get_rays
+    from nerfpipe.cameras import get_rays
     poses = read_transforms(root / "transforms_test.json")["poses"]
     assert np.allclose(np.linalg.norm(poses[:, :3, 3], axis=1), 4.0311, atol=1e-3)
     for p in poses[::25]:

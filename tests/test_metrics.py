@@ -53,3 +53,31 @@ def test_masked_psnr_and_shape_errors():
     assert math.isnan(metrics.psnr_masked(b, a, np.zeros((4, 4), bool)))
     with pytest.raises(ValueError, match="shape"):
         metrics.psnr(np.zeros((4, 4, 3)), np.zeros((4, 5, 3)))
+
+
+def test_integer_images_are_refused_not_scored_with_peak_one():
+    import torch
+    a = np.full((8, 8, 3), 200, np.uint8)
+    with pytest.raises(TypeError, match=r"pred: expected floating-point data in \[0, 1\], got dtype uint8"):
+        metrics.psnr(a, a.astype(np.float32) / 255)
+    with pytest.raises(TypeError, match="got dtype torch.uint8"):
+        metrics.ssim(torch.zeros(16, 16, 3, dtype=torch.uint8), np.zeros((16, 16, 3)))
+
+
+def test_masked_ssim_averages_the_same_interior_as_whole_image_ssim():
+    rng = np.random.default_rng(4)
+    a = rng.random((40, 40, 3))
+    b = np.clip(a + rng.normal(0, 0.1, a.shape), 0, 1)
+    whole = metrics.ssim(a, b)
+    everything = np.ones((40, 40), bool)
+    assert metrics.ssim(a, b, mask=everything) == pytest.approx(whole, rel=1e-12)
+    # moving and static halves pool back to the whole-image value, weighted by their interior pixel counts
+    m = rng.random((40, 40)) < 0.3
+    inner = slice(5, 35)                                  # 11x11 window: skimage drops a 5-pixel border
+    n_in, n_out = m[inner, inner].sum(), (~m)[inner, inner].sum()
+    pooled = (n_in * metrics.ssim(a, b, mask=m) + n_out * metrics.ssim(a, b, mask=~m)) / (n_in + n_out)
+    assert pooled == pytest.approx(whole, rel=1e-9)
+    # a mask that only covers the border has no pixel in the averaged interior
+    ring = np.zeros((40, 40), bool)
+    ring[:5] = True
+    assert math.isnan(metrics.ssim(a, b, mask=ring))

@@ -5,10 +5,12 @@ import math
 import pytest
 import torch
 
-from nerfpipe.config import ConfigError, FieldConfig, NeRFTrainConfig, build
+from nerfpipe.config import ConfigError, build
+from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
 from nerfpipe.data import load_scene
+from nerfpipe.model import load_model
 from nerfpipe.render import OccupancyGrid, grid_density_fn, occupancy_samples, ray_aabb, render_rays
-from nerfpipe.train import load_fields
+from nerfpipe.train import train_nerf
 from tests.resume_utils import full_and_resumed
 
 CPU = torch.device("cpu")
@@ -115,22 +117,71 @@ def test_skipping_empty_cells_changes_nothing():
 
 
 def test_occupancy_config_rejects_a_fine_pass():
-    with pytest.raises(ConfigError, match=r"v\.sampler: 'occupancy' replaces the hierarchical pass; set n_fine: 0"):
-        build(FieldConfig, {"sampler": "occupancy", "n_fine": 16}, "v")
-    with pytest.raises(ConfigError, match=r"v\.sampler: got 'grid', allowed: 'hierarchical', 'occupancy'"):
-        build(FieldConfig, {"sampler": "grid"}, "v")
+    with pytest.raises(ConfigError, match=r"v\.point_sampler: 'occupancy' replaces the hierarchical pass; set n_fine: 0"):
+        build(FieldConfig, {"point_sampler": "occupancy", "n_fine": 16}, "v")
+    with pytest.raises(ConfigError, match=r"v\.point_sampler: got 'grid', allowed: 'hierarchical', 'occupancy'"):
+        build(FieldConfig, {"point_sampler": "grid"}, "v")
 
 
 def test_occupancy_training_resumes_with_its_grid(tiny_static_scene, tmp_path, monkeypatch):
     train, val = load_scene(tiny_static_scene, "train"), load_scene(tiny_static_scene, "val")
-    field = FieldConfig(field="nerf5d", depth=2, width=32, skips=(), n_coarse=24, n_fine=0, sampler="occupancy",
-                        grid_resolution=16)
+    field = FieldConfig(field="nerf5d", depth=2, width=32, skips=(), n_coarse=24, n_fine=0,
+                        point_sampler="occupancy", grid_resolution=16)
     cfg = NeRFTrainConfig(steps=16, batch_rays=64, precision="fp32", checkpoint_every=4, eval_every=8,
                           grid_update_every=3)
     full_and_resumed(field, cfg, train, val, tmp_path, monkeypatch, stop_after=8)
-    a, _, meta_a = load_fields(tmp_path / "full", CPU)
-    b, _, meta_b = load_fields(tmp_path / "killed", CPU)
-    assert meta_a["grid"].updates.item() == 5               # updates before steps 3, 6, 9, 12, 15
-    assert torch.equal(meta_a["grid"].occupied, meta_b["grid"].occupied)
-    assert torch.equal(meta_a["grid"].density, meta_b["grid"].density)
+    a, _ = load_model(tmp_path / "full", CPU)
+    b, _ = load_model(tmp_path / "killed", CPU)
+    assert a.grid.updates.item() == 5               # updates before steps 3, 6, 9, 12, 15
+    assert torch.equal(a.grid.occupied, b.grid.occupied)
+    assert torch.equal(a.grid.density, b.grid.density)
     assert all(torch.equal(p, q) for p, q in zip(a.parameters(), b.parameters()))
+
+
+class _Zero:
+    """Density zero everywhere for the first ``dead`` calls, then a ball: a field whose ReLU density is dead early."""
+    uses_directions = False
+    uses_time = False
+
+    def __init__(self, dead):
+        self.dead, self.calls = dead, 0
+
+    def __call__(self, x, d, t):
+        self.calls += 1
+        ball = 5.0 * ((x - torch.tensor([0.2, 0.0, 0.0])).norm(dim=-1) < 0.5).float()
+        return torch.sigmoid(x), ball if self.calls > self.dead else torch.zeros(x.shape[0])
+
+
+def test_a_grid_never_empties_for_good():
+    # all-zero estimates would leave no occupied cell, no sample would reach the network, and nothing could
+    # re-occupy a cell: the update keeps the grid full instead and counts the fallback
+    grid = OccupancyGrid(bound=1.0, resolution=16, threshold=0.01)
+    field = _Zero(dead=2)
+    fn = grid_density_fn(field, uses_time=False, generator=torch.Generator().manual_seed(0))
+    for _ in range(2):
+        assert grid.update(fn, chunk=1 << 20) == 1.0
+    assert int(grid.fallbacks) == 2
+    assert grid.update(fn, chunk=1 << 20) < 0.2          # once there is density, the grid prunes again
+    assert int(grid.fallbacks) == 2
+
+
+def test_a_dead_density_field_trains_on_a_full_grid_and_the_summary_says_so(tiny_static_scene, tmp_path,
+                                                                           monkeypatch):
+    train, val = load_scene(tiny_static_scene, "train"), load_scene(tiny_static_scene, "val")
+    field = FieldConfig(field="nerf5d", depth=2, width=16, skips=(), n_coarse=16, n_fine=0,
+                        point_sampler="occupancy", grid_resolution=8)
+    cfg = NeRFTrainConfig(steps=8, batch_rays=32, precision="fp32", grid_update_every=2, eval_every=100)
+    import nerfpipe.model as model_mod
+    real_build = model_mod.build_model
+
+    def dead_build(cfg_, device):
+        m = real_build(cfg_, device)
+        with torch.no_grad():
+            m.coarse.sigma_head.bias.fill_(-1e3)            # ReLU(sigma) == 0 everywhere, as a dead density
+        return m
+
+    import nerfpipe.train as train_mod
+    monkeypatch.setattr(train_mod, "build_model", dead_build)
+    summary = train_nerf(field, cfg, train, val, tmp_path, seed=0, device=CPU, progress=False)
+    assert summary.grid_fallbacks == 3                       # updates before steps 2, 4, 6
+    assert summary.occupied_fraction == 1.0 and summary.final_val_opacity == 0.0

@@ -1,68 +1,101 @@
 """End to end: scenes -> static NeRF variants -> dynamic pretrain -> evaluation, with tiny params through the repo's
-own dvc.yaml; a killed training stage resumes under `dvc repro`; editing one variant reruns only its dependents."""
+own dvc.yaml: a killed training stage resumes under `dvc repro` (not after a code change), the metrics are what the
+saved models score, editing one knob reruns only its dependents, and a scene rerun changes nothing downstream."""
 import json
 
+import imageio.v3 as iio
+import numpy as np
 import pytest
+import torch
 
-from tests.pipeline_utils import copy_repo, dvc, edit_params, ran_stages
+from tests.pipeline_utils import (copy_repo, dvc, edit_params, lock_hash, ran_stages, stale_stages, tiny_params)
 
 pytestmark = pytest.mark.slow
-
-TINY_TRAIN = dict(steps=6, batch_rays=64, precision="fp32", eval_every=3, eval_views=1, checkpoint_every=2,
-                  log_every=2, chunk=1024)
-TINY_FIELD = dict(depth=2, width=16, skips=[], n_coarse=8, n_fine=8)
-TINY_OCCUPANCY = dict(depth=2, width=16, skips=[], n_coarse=16, n_fine=0, sampler="occupancy", grid_resolution=8)
-TINY_EVAL = dict(chunk=1024, max_views=0, gif_frames=2, gif_resolution=16)
+CPU = torch.device("cpu")
 
 
 def _tiny(p):
-    for key in ("static", "dynamic"):
-        p["data"][key].update(resolution=16, n_train=12, n_val=2, n_test=2, supersample=1)
-    p["train_static"]["train"].update(TINY_TRAIN)
+    tiny_params(p)
     p["train_static"]["variants"] = {
-        "nerf5d": {"field": "nerf5d", **TINY_FIELD, "fine_network": True},
-        "nerf3d": {"field": "nerf3d", **TINY_OCCUPANCY},
-        "nerf5d_nope": {"field": "nerf5d_nope", **TINY_FIELD},
-    }
-    p["pretrain"]["train"].update(TINY_TRAIN, grid_update_every=2)
-    p["pretrain"]["models"] = {
-        "tnerf": {"field": "tnerf", **TINY_FIELD},
-        "dnerf": {"field": "dnerf", **TINY_OCCUPANCY, "deform_depth": 2, "deform_width": 16},
-    }
-    p["eval_static"].update(TINY_EVAL)
-    p["eval_pretrain"].update(TINY_EVAL)
+        "nerf5d": {"field": "nerf5d", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8,
+                   "fine_network": True},
+        "nerf3d": {"field": "nerf3d"},
+        "nerf5d_nope": {"field": "nerf5d_nope", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8}}
 
 
-def test_nerf_pipeline_resume_and_granular_params(tmp_path):
+def _independent_scores(repo, run_dir, scene_dir, test_split, dynamic):
+    """PSNR of a saved model on the test views, from the loader, the model file and a numpy formula only."""
+    from nerfpipe.data import load_scene
+    from nerfpipe.model import load_model, render_views
+    test = load_scene(repo / scene_dir, "test", resolution=16, test_split=test_split, require_time=dynamic)
+    model, _ = load_model(repo / run_dir, CPU)
+    rgb = render_views(model, test, CPU, precision="fp32", chunk=1024)["rgb"]
+    mse = ((rgb.astype(np.float64) - test.images) ** 2).mean(axis=(1, 2, 3))
+    return float(np.mean(-10 * np.log10(mse)))
+
+
+def test_nerf_pipeline_resume_granular_params_and_cache(tmp_path):
     repo = copy_repo(tmp_path / "repo")
     edit_params(repo, _tiny)
 
-    killed = dvc(repo, "repro", "train_static@nerf5d", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
+    killed = dvc(repo, "repro", "train_static@nerf5d-0", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
     assert killed.returncode != 0
     assert "stopped after the checkpoint of step 4" in killed.stdout + killed.stderr
 
     full = dvc(repo, "repro", "eval_static", "eval_pretrain")
-    assert "resuming from runs/static/nerf5d/checkpoint.pt at step 4" in full.stdout
-    assert set(ran_stages(full.stdout)) >= {"make_dynamic_scene", "train_static@nerf5d",
-                                            "train_static@nerf3d", "train_static@nerf5d_nope", "eval_static",
-                                            "pretrain@tnerf", "pretrain@dnerf", "eval_pretrain"}
+    assert "resuming from checkpoints/train_static/nerf5d-0/checkpoint.pt at step 4" in full.stdout
+    assert set(ran_stages(full.stdout)) >= {"make_dynamic_scene", "train_static@nerf5d-0", "train_static@nerf3d-0",
+                                            "train_static@nerf5d_nope-0", "eval_static", "pretrain@tnerf-0",
+                                            "pretrain@dnerf-0", "eval_pretrain"}
+    assert not (repo / "checkpoints").exists()          # resume scratch is dropped once a run has its outputs
     for name in ("nerf5d", "nerf3d", "nerf5d_nope"):
-        m = json.loads((repo / f"metrics/static/{name}.json").read_text())
-        assert 0 < m["psnr"] < 60 and m["steps"] == 6 and m["views"] == 2
-        assert m["sampler"] == ("occupancy" if name == "nerf3d" else "hierarchical")
+        m = json.loads((repo / f"metrics/static/{name}-0.json").read_text())
+        assert m["steps"] == 6 and m["views"] == 2 and m["seed"] == 0
+        assert m["psnr"] == pytest.approx(_independent_scores(repo, f"runs/train_static/{name}-0",
+                                                              "data/scenes/static", "test", False), abs=1e-4)
+        assert m["point_sampler"] == ("occupancy" if name == "nerf3d" else "hierarchical")
     for name in ("tnerf", "dnerf"):
-        m = json.loads((repo / f"metrics/pretrain/{name}.json").read_text())
+        m = json.loads((repo / f"metrics/pretrain/{name}-0.json").read_text())
         assert {"psnr_moving", "psnr_static", "ssim_moving", "ssim_static"} <= set(m)
-    for fig in ("static_curves.png", "static_views.png", "static_turntable.gif", "static_speed_accuracy.png",
-                "pretrain_curves.png", "pretrain_views.png", "pretrain_tnerf_time.gif", "pretrain_dnerf_time.gif"):
-        assert (repo / "reports/figures" / fig).stat().st_size > 200, fig
+        assert m["psnr"] == pytest.approx(_independent_scores(repo, f"runs/pretrain/{name}-0",
+                                                              "data/scenes/dynamic", "test", True), abs=1e-4)
+    for group, gifs in (("static", {"turntable.gif": 2}), ("pretrain", {"tnerf_time.gif": 2, "dnerf_time.gif": 2})):
+        for fig in ("curves.png", "views.png", "speed_accuracy.png"):
+            img = iio.imread(repo / "reports/figures" / group / fig)
+            assert img.ndim == 3 and min(img.shape[:2]) > 200 and img[..., :3].std() > 10, (group, fig)
+        for gif, frames in gifs.items():
+            movie = iio.imread(repo / "reports/figures" / group / gif, index=None)
+            assert movie.shape[:3] == (frames, 16, 16), (group, gif)
     assert "psnr_moving" in (repo / "reports/tables/pretrain.csv").read_text().splitlines()[0]
-    shown = json.loads(dvc(repo, "metrics", "show", "--json").stdout)
-    assert "nerf5d.json" in json.dumps(shown) and "dnerf.json" in json.dumps(shown)
+
+    # the test split is read by the evaluation only: editing it retrains nothing
+    scene_hash = lock_hash(repo, "make_dynamic_scene", "data/scenes/dynamic")
+    edit_params(repo, lambda p: p["data"]["dynamic"].update(test_split="val"))
+    assert stale_stages(repo, "eval_static", "eval_pretrain") == {"make_dynamic_scene", "eval_pretrain"}
+    rerun = dvc(repo, "repro", "eval_static", "eval_pretrain")
+    assert set(ran_stages(rerun.stdout)) == {"make_dynamic_scene", "eval_pretrain"}
+    assert lock_hash(repo, "make_dynamic_scene", "data/scenes/dynamic") == scene_hash
+    # a forced rerun of a scene stage writes the same bytes: nothing downstream becomes stale
+    dvc(repo, "repro", "-f", "-s", "make_static_scene")
+    assert stale_stages(repo, "eval_static") == set()
 
     edit_params(repo, lambda p: p["train_static"]["variants"]["nerf3d"].update(width=12))
-    assert set(json.loads(dvc(repo, "status", "eval_static", "eval_pretrain", "--with-deps", "--json").stdout)) == {
-        "train_static@nerf3d", "eval_static"}
+    assert stale_stages(repo, "eval_static", "eval_pretrain") == {"train_static@nerf3d-0", "eval_static"}
     edit_params(repo, lambda p: p["pretrain"]["models"]["dnerf"].update(deform_width=12))
-    assert set(json.loads(dvc(repo, "status", "eval_static", "eval_pretrain", "--with-deps", "--json").stdout)) == {
-        "train_static@nerf3d", "eval_static", "pretrain@dnerf", "eval_pretrain"}
+    assert stale_stages(repo, "eval_static", "eval_pretrain") == {
+        "train_static@nerf3d-0", "eval_static", "pretrain@dnerf-0", "eval_pretrain"}
+
+
+def test_a_code_change_retrains_from_step_zero(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    edit_params(repo, _tiny)
+    killed = dvc(repo, "repro", "pretrain@tnerf-0", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
+    assert "stopped after the checkpoint of step 4" in killed.stdout + killed.stderr
+    assert (repo / "checkpoints/pretrain/tnerf-0/checkpoint.pt").is_file()
+    volume = repo / "nerfpipe/render/volume.py"                 # a file in the stage's import closure
+    volume.write_text(volume.read_text() + "\n# an edit: the checkpoint was written by other code\n")
+    again = dvc(repo, "repro", "pretrain@tnerf-0")
+    assert "resuming" not in again.stdout
+    assert "belongs to other params, data or code; starting from scratch" in again.stdout
+    summary = json.loads((repo / "runs/pretrain/tnerf-0/summary.json").read_text())
+    assert summary["resumed_from"] == 0 and summary["steps"] == 6

@@ -116,6 +116,23 @@ def test_stratified_midpoints_without_perturb_and_tensor_bounds():
     torch.testing.assert_close(t, expected)
 
 
+def test_linspace_bins_follow_nerf_pytorch():
+    # nerf-pytorch: z = linspace(near, far, N); perturbed: uniform in [lower, upper] with lower = [z0, mids],
+    # upper = [mids, z_{N-1}], so the end bins are half as wide. Here near 2, far 6, N 5: z = 2, 3, 4, 5, 6.
+    o, d = torch.zeros(3, 3), torch.ones(3, 3)
+    t = stratified_samples(o, d, 2.0, 6.0, 5, perturb=False, bins="linspace")
+    torch.testing.assert_close(t, torch.tensor([[2.0, 3.0, 4.0, 5.0, 6.0]]).expand(3, 5))
+    g = torch.Generator().manual_seed(9)
+    tp = stratified_samples(torch.zeros(2000, 3), torch.ones(2000, 3), 2.0, 6.0, 5, perturb=True, generator=g,
+                            bins="linspace")
+    lower = torch.tensor([2.0, 2.5, 3.5, 4.5, 5.5])
+    upper = torch.tensor([2.5, 3.5, 4.5, 5.5, 6.0])
+    assert ((tp >= lower) & (tp <= upper)).all()
+    # uniform inside each bin: the mean sits at the bin centre, the extremes reach both edges
+    torch.testing.assert_close(tp.mean(dim=0), (lower + upper) / 2, atol=0.02, rtol=0)
+    assert ((tp.min(dim=0).values - lower).abs() < 0.01).all() and ((upper - tp.max(dim=0).values).abs() < 0.01).all()
+
+
 def test_sample_pdf_one_hot_bin_keeps_samples_inside_it():
     bins = torch.linspace(0.0, 8.0, 9).expand(4, 9)
     weights = torch.zeros(4, 8)

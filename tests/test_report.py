@@ -1,7 +1,7 @@
 """The write-up reads its numbers from the tables and checks the report's claims against them."""
 import pandas as pd
 
-from nerfpipe.report import build_report
+from nerfpipe.report import build_report, ratio_phrase
 
 
 def _write(tables, name, rows):
@@ -47,11 +47,11 @@ def test_missing_tables_are_said_not_invented(tmp_path):
 def test_sampler_comparison_pairs_variants_of_the_same_field(tmp_path):
     common = dict(ssim=0.8, params=10, steps=1000)
     _write(tmp_path, "static.csv", [
-        dict(name="nerf5d", field="nerf5d", sampler="occupancy", psnr=21.5, train_seconds=100, samples_per_ray=12.0,
-             render_seconds_per_view=0.2, **common),
-        dict(name="nerf3d", field="nerf3d", sampler="occupancy", psnr=21.0, train_seconds=90, samples_per_ray=13.0,
-             render_seconds_per_view=0.2, **common),
-        dict(name="nerf5d_hier", field="nerf5d", sampler="hierarchical", psnr=21.8, train_seconds=250,
+        dict(name="nerf5d", field="nerf5d", point_sampler="occupancy", psnr=21.5, train_seconds=100,
+             samples_per_ray=12.0, render_seconds_per_view=0.2, **common),
+        dict(name="nerf3d", field="nerf3d", point_sampler="occupancy", psnr=21.0, train_seconds=90,
+             samples_per_ray=13.0, render_seconds_per_view=0.2, **common),
+        dict(name="nerf5d_hier", field="nerf5d", point_sampler="hierarchical", psnr=21.8, train_seconds=250,
              samples_per_ray=96.0, render_seconds_per_view=1.6, **common)])
     text = build_report(tmp_path, {})
     assert ("- `nerf5d` (occupancy) vs `nerf5d_hier` (hierarchical), same field and steps: 21.50 vs 21.80 dB "
@@ -59,3 +59,14 @@ def test_sampler_comparison_pairs_variants_of_the_same_field(tmp_path):
             "0.20 vs 1.60 s per rendered view.") in text
     assert "`nerf3d` (occupancy) vs" not in text
     assert "All variants trained 1000 steps (90-250 s each)" in text
+
+
+def test_speed_ratios_say_slower_when_they_are(tmp_path):
+    assert ratio_phrase(250, 100) == "2.5x faster"
+    assert ratio_phrase(80, 100) == "1.2x slower"          # never "0.8x faster"
+    pair = [dict(name="nerf5d", field="nerf5d", point_sampler="occupancy", psnr=21.5, train_seconds=300,
+                 samples_per_ray=12.0, render_seconds_per_view=0.2, ssim=0.8, params=10, steps=10),
+            dict(name="nerf5d_hier", field="nerf5d", point_sampler="hierarchical", psnr=21.8, train_seconds=240,
+                 samples_per_ray=96.0, render_seconds_per_view=1.6, ssim=0.8, params=10, steps=10)]
+    _write(tmp_path, "static.csv", pair)
+    assert "300 vs 240 s of training (1.2x slower)" in build_report(tmp_path, {})

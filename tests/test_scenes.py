@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from nerfpipe.data import load_scene
-from nerfpipe.rays import get_rays_np
-from nerfpipe.scenes import (Light, Material, Primitive, Scene, build_scene, look_at, motion_mask,
-                             primitive_ids, render_rgba, write_procedural_scene)
+from nerfpipe.cameras import get_rays_np, look_at
 from nerfpipe.scenes import primitives as P
+from nerfpipe.scenes.scene import (Light, Material, Primitive, Scene, build_scene, motion_mask, primitive_ids,
+                                   render_rgba)
+from nerfpipe.scenes.writer import write_procedural_scene
 from nerfpipe.scenes.textures import Checker, Noise, Solid, Stripes
 
 RES = 24
@@ -249,14 +250,30 @@ def test_stages_end_to_end_tiny(tmp_path):
     import sys
     from pathlib import Path
     repo = Path(__file__).resolve().parents[1]
+    import yaml
+    full = yaml.safe_load((repo / "params.yaml").read_text())["data"]
+    for key in ("static", "dynamic"):
+        full[key].update(resolution=12, n_train=3, n_val=1, n_test=2, supersample=1)
     params = tmp_path / "params.yaml"
-    small = "resolution: 12\n    n_train: 3\n    n_val: 1\n    n_test: 2\n    supersample: 1"
-    params.write_text(f"data:\n  static:\n    {small}\n  dynamic:\n    {small}\n")
-    run = lambda *a: subprocess.run([sys.executable, *a], cwd=repo, check=True, capture_output=True, text=True)
-    run("stages/make_static_scene.py", "--params", str(params), "--out", str(tmp_path / "s"))
-    run("stages/make_dynamic_scene.py", "--params", str(params), "--out", str(tmp_path / "d"))
-    run("stages/scenes_figure.py", "--params", str(params), "--static", str(tmp_path / "s"),
+    params.write_text(yaml.safe_dump({"data": full}))
+    run = lambda *a: subprocess.run([sys.executable, "-m", *a], cwd=repo, check=True, capture_output=True, text=True)
+    run("stages.make_static_scene", "--params", str(params), "--out", str(tmp_path / "s"))
+    run("stages.make_dynamic_scene", "--params", str(params), "--out", str(tmp_path / "d"))
+    run("stages.scenes_figure", "--params", str(params), "--static", str(tmp_path / "s"),
         "--dynamic", str(tmp_path / "d"), "--out", str(tmp_path / "fig.png"))
-    assert iio.imread(tmp_path / "fig.png").shape[0] > 100
+    fig = iio.imread(tmp_path / "fig.png")
+    assert fig.shape[0] > 100 and fig.shape[1] > 200 and fig[..., :3].std() > 10   # drawn, not blank
     assert load_scene(tmp_path / "d", "test").times.shape == (2,)
     assert json.loads((tmp_path / "s" / "scene_info.json").read_text())["counts"] == {"train": 3, "val": 1, "test": 2}
+
+
+@pytest.mark.parametrize("dynamic", [False, True])
+def test_rendering_a_scene_again_gives_the_same_bytes(tmp_path, dynamic):
+    # other stages depend on the scene folder: a rerun with the same params must not change its hash
+    kw = dict(dynamic=dynamic, resolution=12, n_train=3, n_val=1, n_test=2, seed=4, supersample=2, progress=False)
+    summary = write_procedural_scene(tmp_path / "a", **kw)
+    write_procedural_scene(tmp_path / "b", **kw)
+    files = lambda root: {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+    assert files(tmp_path / "a") == files(tmp_path / "b")
+    assert "render_seconds" in summary                        # timings are returned and printed, not written
+    assert "render_seconds" not in json.loads((tmp_path / "a" / "scene_info.json").read_text())

@@ -3,8 +3,7 @@
 Layout: ``transforms_{train,val,test}.json`` beside ``{split}/``; each frame's ``file_path`` + ``.png``
 names its RGBA image (so unpadded and padded names both work). D-NeRF frames carry ``"time"`` in [0, 1].
 Procedural dynamic scenes also have ``masks/{split}/<name>.png``. A folder may instead hold a pointer
-``scene.json`` = ``{"root": <path>, "test_split": ...}`` (relative roots are relative to that folder),
-so real data is read in place.
+``scene.json`` = ``{"root": <path>}`` (a relative root is relative to that folder), so real data is read in place.
 
 All checks on JSON, frames and file presence run before any image is decoded.
 """
@@ -19,12 +18,14 @@ from typing import Sequence
 import imageio.v3 as iio
 import numpy as np
 
+from nerfpipe.errors import UserError
+
 POINTER_FILE = "scene.json"
 SPLITS = ("train", "val", "test")
 DEFAULT_NEAR, DEFAULT_FAR = 2.0, 6.0
 
 
-class SceneError(ValueError):
+class SceneError(UserError, ValueError):
     """A scene folder, transforms JSON or image that is missing or malformed."""
 
 
@@ -67,19 +68,12 @@ class SceneData:
         return out
 
 
-@dataclass(frozen=True)
-class SceneRoot:
-    root: Path                    # the folder holding transforms_*.json
-    test_split: str | None        # from a scene.json pointer, else None
-
-
-def resolve_scene_root(path: str | Path) -> SceneRoot:
-    """A scene folder, or a folder with a ``scene.json`` pointer to one (relative to the pointer's folder)."""
+def resolve_scene_root(path: str | Path) -> Path:
+    """The folder holding transforms_*.json: ``path`` itself, or where its ``scene.json`` pointer points."""
     path = Path(path)
     if not path.is_dir():
         raise SceneError(f"{path}: scene folder not found")
     pointer = path / POINTER_FILE
-    test_split = None
     if pointer.is_file():
         try:
             data = json.loads(pointer.read_text())
@@ -87,14 +81,11 @@ def resolve_scene_root(path: str | Path) -> SceneRoot:
             raise SceneError(f"{pointer}: not valid JSON: {exc}") from exc
         if not isinstance(data, dict) or not isinstance(data.get("root"), str):
             raise SceneError(f"{pointer}: expected an object with a string 'root'")
-        test_split = data.get("test_split")
-        if test_split is not None and test_split not in ("val", "test"):
-            raise SceneError(f"{pointer}: test_split must be 'val' or 'test', got {test_split!r}")
         target = Path(data["root"])
         path = target if target.is_absolute() else (pointer.parent / target)
         if not path.is_dir():
             raise SceneError(f"{pointer}: root {data['root']!r} -> {path}: scene folder not found")
-    return SceneRoot(path.resolve(), test_split)
+    return path.resolve()
 
 
 def file_split_for(split: str, test_split: str = "test") -> str:
@@ -216,23 +207,20 @@ def _image_size(path: Path) -> tuple[int, int]:
 
 
 def load_scene(root: str | Path, split: str, *, resolution: int | None = None, white_background: bool = True,
-               test_split: str | None = None, indices: Sequence[int] | None = None,
+               test_split: str = "test", indices: Sequence[int] | None = None,
                max_frames: int | None = None, require_time: bool = False, load_masks: bool = True,
                near: float = DEFAULT_NEAR, far: float = DEFAULT_FAR) -> SceneData:
     """Load logical ``split`` ("train" | "val" | "test") of a Blender / D-NeRF scene.
 
     resolution: output width in pixels (height keeps the aspect ratio); None keeps the native size.
       Downsampling is an exact area average in premultiplied alpha; the focal length is scaled.
-    test_split: which file split "test" reads ("test", or "val" for the D-NeRF lego); default: the
-      pointer file's value, else "test".
+    test_split: which file split "test" reads ("test", or "val" for the D-NeRF lego).
     indices / max_frames: load only these frames (indices into the JSON's frame list) / the first ones.
     require_time: every frame must carry "time" (a dynamic scene).
     white_background: composite on white ``rgb*a + (1-a)``; False composites on black (``rgb*a``).
     """
-    where = resolve_scene_root(root)
-    base = where.root
-    tsplit = test_split or where.test_split or "test"
-    fsplit = file_split_for(split, tsplit)
+    base = resolve_scene_root(root)
+    fsplit = file_split_for(split, test_split)
     json_path = base / f"transforms_{fsplit}.json"
     meta = read_transforms(json_path, require_time=require_time)
     frames = meta["frames"]

@@ -19,15 +19,24 @@ FIELD_KINDS = ("nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf")
 _DEFORM_KEYS = ("deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs", "time_freqs")
 
 
+def _default_skips(depth: int) -> tuple[int, ...]:
+    """NeRF's skip after layer 4, where the trunk is deep enough to have a layer after it."""
+    return (4,) if depth > 5 else ()
+
+
 def make_field(kind: str, **kw) -> nn.Module:
-    """Build a field by report name; ``kw`` overrides NeRFField arguments (depth, width, skips, xyz_freqs, ...).
+    """Build a field by report name; ``kw`` overrides NeRFField arguments (depth, width, skips, xyz_freqs, ...);
+    ``skips`` defaults to NeRF's (4,) for trunks deeper than 5 layers, else none.
 
     nerf5d: PE 10 / 4 with directions. nerf3d: no directions. nerf5d_nope: raw xyz and directions, no PE.
     tnerf: nerf5d plus PE(t) (``time_freqs``, default 6). dnerf: a nerf5d canonical field (``kw`` as for nerf5d)
     plus a deformation MLP: ``deform_depth`` / ``deform_width`` (default: the canonical depth / width),
-    ``deform_skips`` (default (4,)), ``deform_xyz_freqs`` (default: the canonical xyz_freqs), ``time_freqs`` (10).
+    ``deform_skips`` (default (4,), PE(x) only), ``deform_xyz_freqs`` (default: the canonical xyz_freqs),
+    ``time_freqs`` (10).
     """
     base = dict(xyz_freqs=10, dir_freqs=4, use_directions=True)
+    depth = kw.get("depth", 8)
+    kw.setdefault("skips", _default_skips(depth))
     try:
         if kind == "nerf5d":
             return NeRFField(**{**base, **kw})
@@ -43,7 +52,8 @@ def make_field(kind: str, **kw) -> nn.Module:
             return DNeRFField(canonical,
                               deform_depth=deform.get("deform_depth", kw.get("depth", 8)),
                               deform_width=deform.get("deform_width", kw.get("width", 256)),
-                              deform_skips=deform.get("deform_skips", (4,)),
+                              deform_skips=deform.get("deform_skips",
+                                                      _default_skips(deform.get("deform_depth", depth))),
                               xyz_freqs=deform.get("deform_xyz_freqs", canonical.xyz_enc.num_freqs),
                               time_freqs=deform.get("time_freqs", 10),
                               include_input=kw.get("include_input", True))

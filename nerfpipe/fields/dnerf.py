@@ -6,11 +6,13 @@ from torch import nn
 
 from ..encoding import REFERENCE_BASE, PositionalEncoding
 from ..mlp import MLP
-from .nerf import NeRFField, flatten_points, fp32_region, valid_skips
+from .nerf import NeRFField, flatten_points, fp32_region
 
 
 class DNeRFField(nn.Module):
     """``Phi(PE(x), PE(t)) -> dx`` (linear head), then ``canonical(x + dx, d)``; dx == 0 exactly at t == 0.
+
+    As the official D-NeRF code: the skip re-injects PE(x) only (not PE(t)) after the layers in ``deform_skips``.
 
     The zero at t = 0 is a ``torch.where`` on the fp32 time (as D-NeRF's ``zero_canonical``), so it is exact in any
     precision: the canonical frame is the scene at t = 0. ``deformation(x, t)`` returns dx (fp32) for the samplers.
@@ -29,7 +31,7 @@ class DNeRFField(nn.Module):
         self.xyz_enc = PositionalEncoding(3, xyz_freqs, include_input, REFERENCE_BASE)
         self.time_enc = PositionalEncoding(1, time_freqs, include_input, REFERENCE_BASE)
         self.deform = MLP(self.xyz_enc.out_dim + self.time_enc.out_dim, 3, deform_depth, deform_width,
-                          valid_skips(tuple(deform_skips), deform_depth), out_activation="none")
+                          tuple(deform_skips), out_activation="none", skip_dim=self.xyz_enc.out_dim)
 
     def deformation(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         """dx (..., 3) fp32 for points x (..., 3) at times t (..., 1); exactly 0 where t == 0."""

@@ -18,11 +18,6 @@ def fp32_region(x: torch.Tensor):
     return torch.autocast(device_type=x.device.type, enabled=False)
 
 
-def valid_skips(skips: tuple[int, ...], depth: int) -> tuple[int, ...]:
-    """Skips past the last layer do not exist in a shallower trunk (e.g. the 4x128 CPU net keeps skips=(4,))."""
-    return tuple(s for s in skips if 0 < s < depth)
-
-
 def flatten_points(name: str, x: torch.Tensor, dim: int, n: int | None = None) -> torch.Tensor:
     check_tensor(name, x, last_dim=dim)
     flat = x.reshape(-1, dim)
@@ -32,8 +27,8 @@ def flatten_points(name: str, x: torch.Tensor, dim: int, n: int | None = None) -
 
 
 class NeRFField(nn.Module):
-    """PE(x) [+ PE(t)] -> ``depth`` x ``width`` ReLU trunk with ``skips`` -> sigma head and a feature layer;
-    [feature, PE(d)] -> width//2 ReLU -> 3 -> sigmoid.
+    """PE(x) [+ PE(t)] -> ``depth`` x ``width`` ReLU trunk with ``skips`` (the input joins the output of those
+    layers, as nerf-pytorch) -> sigma head and a feature layer; [feature, PE(d)] -> width//2 ReLU -> 3 -> sigmoid.
 
     ``field(x (N, 3), d (N, 3) unit or None, t (N, 1) or None) -> (rgb (N, 3) in [0, 1], sigma (N,) >= 0)``, fp32
     whatever the autocast. Leading dims other than N are accepted and kept. ``xyz_freqs``/``dir_freqs`` None: raw
@@ -58,7 +53,7 @@ class NeRFField(nn.Module):
         in_dim = self.xyz_enc.out_dim + (self.time_enc.out_dim if self.time_enc is not None else 0)
         dir_dim = self.dir_enc.out_dim if self.dir_enc is not None else 0
         self.in_dim, self.dir_dim = in_dim, dir_dim
-        self.trunk = MLP(in_dim, None, depth, width, valid_skips(tuple(skips), depth))
+        self.trunk = MLP(in_dim, None, depth, width, tuple(skips))
         self.sigma_head = nn.Linear(width, 1)
         self.feature = nn.Linear(width, width)          # no activation before the concat, as in NeRF / nerf-pytorch
         self.rgb_hidden = nn.Linear(width + dir_dim, width // 2)

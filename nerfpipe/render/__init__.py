@@ -1,9 +1,10 @@
-"""Renderer core (report Sec. 3-4): samplers, volume rendering, ray and image rendering. Functional, like nerfacc."""
+"""Renderer core (report Sec. 3-4): point sampling along rays, the occupancy grid, volume rendering, and ray and
+image rendering through fields. Functional, like nerfacc."""
 from __future__ import annotations
 
 from .occupancy import OccupancyGrid, grid_density_fn, occupancy_samples, ray_aabb
-from .rays import Field, render_image, render_rays
-from .sampling import hierarchical_samples, sample_pdf, stratified_samples
+from .point_sampling import hierarchical_samples, sample_pdf, stratified_samples
+from .renderer import Field, render_image, render_rays
 from .volume import compute_weights, volume_render
 
 __all__ = ["Field", "OccupancyGrid", "compute_weights", "grid_density_fn", "hierarchical_samples", "occupancy_samples",

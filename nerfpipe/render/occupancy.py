@@ -10,7 +10,7 @@ import torch
 from torch import nn
 
 from ..checks import check_tensor
-from .sampling import _bounds, _uniform, stratified_samples
+from .point_sampling import ray_bounds, stratified_samples, uniform_like
 
 
 def ray_aabb(rays_o: torch.Tensor, rays_d: torch.Tensor, bound: float
@@ -41,6 +41,8 @@ class OccupancyGrid(nn.Module):
     A cell is occupied when the opacity of crossing it, ``1 - exp(-sigma * cell)``, exceeds
     ``min(threshold, mean opacity)``: the mean cap keeps a grid from emptying while a young field is faint everywhere.
     ``decay`` 0.8 per update (nerfacc: 0.95) lets the short CPU schedules prune early floaters within ~20 updates.
+    If every estimate is 0 (a ReLU density dead everywhere) no cell would pass, no sample would reach the network
+    again and nothing could re-occupy a cell: the update then keeps the grid full and counts it in ``fallbacks``.
     """
 
     def __init__(self, bound: float = 1.5, resolution: int = 64, threshold: float = 0.01, decay: float = 0.8):
@@ -51,11 +53,14 @@ class OccupancyGrid(nn.Module):
             raise ValueError(f"resolution must be >= 2, got {resolution}")
         if not 0 <= threshold < 1:
             raise ValueError(f"threshold must be in [0, 1), got {threshold}")
+        if not 0 <= decay <= 1:
+            raise ValueError(f"decay must be in [0, 1], got {decay}")
         self.bound, self.resolution, self.threshold, self.decay = float(bound), int(resolution), threshold, decay
         g = self.resolution
         self.register_buffer("density", torch.zeros(g, g, g))
         self.register_buffer("occupied", torch.ones(g, g, g, dtype=torch.bool))
         self.register_buffer("updates", torch.zeros((), dtype=torch.long))
+        self.register_buffer("fallbacks", torch.zeros((), dtype=torch.long))
 
     @property
     def cell_size(self) -> float:
@@ -89,7 +94,7 @@ class OccupancyGrid(nn.Module):
         """Re-estimate every cell from ``density_fn(points (N, 3)) -> sigma (N,)`` at one jittered point per cell;
         returns the occupied fraction."""
         centres = self.cell_centres().reshape(-1, 3)
-        jitter = (_uniform(tuple(centres.shape), centres, generator) - 0.5) * self.cell_size
+        jitter = (uniform_like(tuple(centres.shape), centres, generator) - 0.5) * self.cell_size
         points = centres + jitter
         sigma = torch.cat([density_fn(points[i:i + chunk]).float().reshape(-1) for i in range(0, len(points), chunk)])
         if sigma.shape[0] != points.shape[0]:
@@ -98,7 +103,11 @@ class OccupancyGrid(nn.Module):
         self.density.copy_(torch.maximum(self.density * self.decay, sigma))
         opacity = 1.0 - torch.exp(-self.density * self.cell_size)
         level = min(self.threshold, float(opacity.mean()))
-        self.occupied.copy_(opacity > level)
+        occupied = opacity > level
+        if not bool(occupied.any()):
+            occupied.fill_(True)
+            self.fallbacks += 1
+        self.occupied.copy_(occupied)
         self.updates += 1
         return self.occupied_fraction
 
@@ -113,8 +122,8 @@ def occupancy_samples(rays_o: torch.Tensor, rays_d: torch.Tensor, near, far, gri
     """
     n_rays = rays_o.shape[0]
     t_enter, t_exit, hit = ray_aabb(rays_o, rays_d, grid.bound)
-    near_t = _bounds("near", near, n_rays, rays_o).squeeze(-1)
-    far_t = _bounds("far", far, n_rays, rays_o).squeeze(-1)
+    near_t = ray_bounds("near", near, n_rays, rays_o).squeeze(-1)
+    far_t = ray_bounds("far", far, n_rays, rays_o).squeeze(-1)
     lo, hi = torch.maximum(t_enter, near_t), torch.minimum(t_exit, far_t)
     hit = hit & (hi > lo)
     lo = torch.where(hit, lo, near_t)
@@ -133,7 +142,7 @@ def grid_density_fn(field, uses_time: bool, generator: torch.Generator | None = 
     def density(x: torch.Tensor) -> torch.Tensor:
         d = torch.zeros_like(x)
         d[:, 2] = -1.0
-        t = _uniform((x.shape[0], 1), x, generator) if uses_time else None
+        t = uniform_like((x.shape[0], 1), x, generator) if uses_time else None
         return field(x, d if field.uses_directions else None, t)[1]
     return density
 

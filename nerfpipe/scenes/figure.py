@@ -18,8 +18,8 @@ def _spread(n_all: int, k: int) -> list[int]:
 
 def scenes_figure(static_dir: str | Path, dynamic_dir: str | Path, out_png: str | Path, n_views: int = 4,
                   resolution: int | None = None) -> Path:
-    static_root = resolve_scene_root(static_dir).root
-    dyn_root = resolve_scene_root(dynamic_dir).root
+    static_root = resolve_scene_root(static_dir)
+    dyn_root = resolve_scene_root(dynamic_dir)
     n_s = len(read_transforms(static_root / "transforms_train.json")["frames"])
     n_d = len(read_transforms(dyn_root / "transforms_train.json")["frames"])
     st = load_scene(static_dir, "train", resolution=resolution, indices=_spread(n_s, n_views))

@@ -5,7 +5,7 @@ import os
 import shutil
 from pathlib import Path
 
-from nerfpipe.config import PROCEDURAL, DynamicSceneConfig, StaticSceneConfig
+from nerfpipe.config.scenes import PROCEDURAL, DynamicSceneConfig, StaticSceneConfig
 from nerfpipe.data.loader import POINTER_FILE, load_scene, read_transforms
 from nerfpipe.scenes.writer import write_procedural_scene
 from nerfpipe.utils import write_json
@@ -13,7 +13,11 @@ from nerfpipe.utils import write_json
 
 def make_scene(cfg: StaticSceneConfig | DynamicSceneConfig, out_dir: str | Path, *, dynamic: bool,
                progress: bool = True) -> dict:
-    """Fill ``out_dir`` (replaced) and return a summary (also written as ``scene_info.json``)."""
+    """Fill ``out_dir`` (replaced) and return a summary (``scene_info.json`` holds it without timings).
+
+    A real source is checked (JSON of every split, times, one image of train and of the test split) but not
+    copied: ``scene.json`` points at it. ``test_split`` is checked here but not written, so choosing another test
+    split leaves this folder (and every training run that depends on it) unchanged."""
     out = Path(out_dir)
     if cfg.source == PROCEDURAL:
         return write_procedural_scene(out, dynamic=dynamic, resolution=cfg.resolution, n_train=cfg.n_train,
@@ -30,9 +34,9 @@ def make_scene(cfg: StaticSceneConfig | DynamicSceneConfig, out_dir: str | Path,
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
-    # relative to the pointer's folder, so the checkout can move
-    write_json({"root": os.path.relpath(src, out.resolve()), "test_split": cfg.test_split}, out / POINTER_FILE)
+    # relative to the pointer's folder, so the checkout (or a DVC experiment's copy of it) can move
+    write_json({"root": os.path.relpath(src, out.resolve())}, out / POINTER_FILE)
     summary = {"kind": "dynamic" if dynamic else "static", "source": cfg.source, "counts": counts,
-               "test_split": cfg.test_split, "load_resolution": cfg.resolution}
+               "load_resolution": cfg.resolution}
     write_json(summary, out / "scene_info.json")
     return summary

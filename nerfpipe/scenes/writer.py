@@ -14,8 +14,7 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 
-from nerfpipe.rays import focal_from_camera_angle
-from nerfpipe.scenes.cameras import DEFAULT_CAMERA_ANGLE_X, circle_poses, random_hemisphere_poses
+from nerfpipe.cameras import DEFAULT_CAMERA_ANGLE_X, circle_poses, focal_from_camera_angle, random_hemisphere_poses
 from nerfpipe.scenes.scene import Scene, build_scene, motion_mask, primitive_ids, render_rgba
 from nerfpipe.utils import progress_bar, timer, write_json
 
@@ -56,7 +55,8 @@ def _to_uint8(x: np.ndarray) -> np.ndarray:
 def write_procedural_scene(out_dir: str | Path, *, dynamic: bool, resolution: int = 100, n_train: int = 100,
                            n_val: int = 8, n_test: int = 8, seed: int = 0, supersample: int = 2,
                            camera_angle_x: float = DEFAULT_CAMERA_ANGLE_X, progress: bool = True) -> dict:
-    """Render the default procedural scene into ``out_dir`` (replaced); returns a summary with timings."""
+    """Render the default procedural scene into ``out_dir`` (replaced); returns a summary. The folder's content
+    depends only on the arguments (byte-identical when rerun); the render time is in the returned summary only."""
     out = Path(out_dir)
     if out.exists():
         shutil.rmtree(out)
@@ -91,9 +91,10 @@ def write_procedural_scene(out_dir: str | Path, *, dynamic: bool, resolution: in
             if motion is not None:
                 angles[split] = [motion.angle(f["time"]) for f in frames]
     bar.close()
-    summary = {"kind": "dynamic" if dynamic else "static", "resolution": W, "supersample": supersample,
+    summary = {"kind": "dynamic" if dynamic else "static", "source": "procedural", "resolution": W,
+               "supersample": supersample,
                "counts": {s: len(p.poses) for s, p in plans.items()}, "seed": seed,
-               "render_seconds": round(t["seconds"], 2), "extent": round(scene.extent(0.0), 4)}
+               "extent": round(scene.extent(0.0), 4)}
     if motion is not None:
         rec = motion.record()
         rec["part"] = "arm"
@@ -103,4 +104,4 @@ def write_procedural_scene(out_dir: str | Path, *, dynamic: bool, resolution: in
         write_json(rec, out / "motion.json")
         summary["extent"] = round(max(scene.extent(tt) for tt in np.linspace(0, 1, 21)), 4)
     write_json(summary, out / "scene_info.json")
-    return summary
+    return {**summary, "render_seconds": round(t["seconds"], 2)}

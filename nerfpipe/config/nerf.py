@@ -1,0 +1,145 @@
+"""Configs of the NeRF stages: a field (network) with its point sampling, training, and evaluation
+(``train_static``, ``pretrain``, ``eval_static``, ``eval_pretrain``)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from nerfpipe.config.core import ConfigError, Precision, load_list, load_section, member_names, spec
+from nerfpipe.config.scenes import EVAL_LOAD_KEYS, TRAIN_LOAD_KEYS, SceneLoadConfig
+
+FieldKind = Literal["nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf"]
+STATIC_FIELDS = ("nerf5d", "nerf3d", "nerf5d_nope")
+DYNAMIC_FIELDS = ("tnerf", "dnerf")
+PointSampler = Literal["hierarchical", "occupancy"]
+# hierarchical's stratified coarse samples: "linspace" is nerf-pytorch / D-NeRF (bins centred on
+# linspace(near, far, N), half-width end bins when perturbed); "equal" is N equal bins with a sample in each.
+StratifiedBins = Literal["linspace", "equal"]
+
+
+def _check_skips(skips: tuple[int, ...], depth: int, key_path: str) -> None:
+    bad = [s for s in skips if not 0 <= s < depth - 1]
+    if bad:
+        raise ConfigError(f"{key_path}: {bad} out of range; a skip after layer s (0-based) feeds layer s + 1, "
+                          f"so allowed: 0 .. {depth - 2} for depth {depth} (NeRF: depth 8, skips [4])")
+
+
+@dataclass(frozen=True)
+class FieldConfig:
+    """One NeRF model: the field (network) and how points are sampled along its rays. The report's 5D NeRF is
+    ``depth: 8, width: 256, skips: [4], xyz_freqs: 10, dir_freqs: 4, point_sampler: hierarchical, n_coarse: 64,
+    n_fine: 128, fine_network: true``. Keys defaulting to None do not apply to every field kind."""
+    field: FieldKind = "nerf5d"
+    depth: int = spec(8, lo=1, hi=16)
+    width: int = spec(256, lo=4, hi=2048)
+    skips: tuple[int, ...] = spec((4,), lo=0, hi=15)   # the input joins the output of these layers (NeRF: 4)
+    xyz_freqs: int = spec(10, lo=0, hi=16)       # ignored by nerf5d_nope (raw xyz)
+    dir_freqs: int = spec(4, lo=0, hi=16)        # ignored by nerf3d / nerf5d_nope
+    time_freqs: int | None = spec(None, lo=0, hi=16)    # tnerf: PE(t) into the trunk; dnerf: PE(t) of the deformation
+    deform_depth: int | None = spec(None, lo=1, hi=16)  # dnerf: the deformation MLP
+    deform_width: int | None = spec(None, lo=4, hi=2048)
+    deform_skips: tuple[int, ...] | None = spec(None, lo=0, hi=15)   # joins PE(x) only, as D-NeRF's code
+    # hierarchical: NeRF's stratified + importance samples over [near, far]. occupancy: n_coarse stratified samples
+    # over the ray's chord through the scene box, of which only those in occupied grid cells reach the network.
+    point_sampler: PointSampler = "hierarchical"
+    n_coarse: int = spec(64, lo=2, hi=1024)      # stratified samples per ray
+    n_fine: int = spec(0, lo=0, hi=1024)         # hierarchical (importance) samples per ray; 0 = coarse only
+    fine_network: bool = False                   # a separate fine network (NeRF) or the coarse one reused
+    stratified: StratifiedBins = "linspace"      # hierarchical only
+    scene_bound: float = spec(1.5, lo=0.0, lo_open=True, hi=100.0)   # occupancy: the box [-b, b]^3 holding the scene
+    grid_resolution: int = spec(64, lo=2, hi=512)                    # occupancy: cells per box side
+    grid_threshold: float = spec(0.01, lo=0.0, hi=0.99)              # occupancy: a cell is kept above this opacity
+    grid_decay: float = spec(0.8, lo=0.0, hi=1.0)                    # occupancy: running max decays by this per update
+
+    @property
+    def dynamic(self) -> bool:
+        return self.field in DYNAMIC_FIELDS
+
+    def validate(self, path: str) -> None:
+        if self.fine_network and self.n_fine == 0:
+            raise ConfigError(f"{path}.fine_network: true needs n_fine > 0 (got n_fine: 0)")
+        if self.point_sampler == "occupancy" and (self.n_fine > 0 or self.fine_network):
+            raise ConfigError(f"{path}.point_sampler: 'occupancy' replaces the hierarchical pass; set n_fine: 0 and "
+                              f"fine_network: false (got n_fine: {self.n_fine}, fine_network: {self.fine_network})")
+        if self.point_sampler == "hierarchical" and self.n_fine > 0 and self.n_coarse < 3:
+            raise ConfigError(f"{path}.n_coarse: hierarchical sampling needs >= 3 coarse samples, got {self.n_coarse}")
+        _check_skips(self.skips, self.depth, f"{path}.skips")
+        needs = {"time_freqs": self.field in DYNAMIC_FIELDS,
+                 "deform_depth": self.field == "dnerf", "deform_width": self.field == "dnerf",
+                 "deform_skips": self.field == "dnerf"}
+        for key, needed in needs.items():
+            value = getattr(self, key)
+            if needed and value is None:
+                raise ConfigError(f"{path}.{key}: missing; field {self.field!r} needs it")
+            if not needed and value is not None:
+                users = "tnerf and dnerf" if key == "time_freqs" else "dnerf"
+                raise ConfigError(f"{path}.{key}: only {users} use it; remove it for field {self.field!r}")
+        if self.field == "dnerf":
+            _check_skips(self.deform_skips, self.deform_depth, f"{path}.deform_skips")
+
+
+@dataclass(frozen=True)
+class NeRFTrainConfig:
+    steps: int = spec(3000, lo=1, hi=10_000_000)
+    batch_rays: int = spec(1024, lo=1, hi=1 << 20)
+    lr: float = spec(5e-4, lo=0.0, lo_open=True, hi=1.0)
+    lr_final: float = spec(5e-5, lo=0.0, lo_open=True, hi=1.0)   # exponential decay reaches this at `steps`
+    precision: Precision = "bf16"
+    log_every: int = spec(25, lo=1)
+    eval_every: int = spec(500, lo=1)             # held-out PSNR on `eval_views` val views
+    eval_views: int = spec(2, lo=1, hi=1000)
+    checkpoint_every: int = spec(250, lo=1)
+    chunk: int = spec(8192, lo=64, hi=1 << 22)    # rays per chunk when rendering whole images
+    one_time_per_batch: bool = False              # dynamic only: all rays of a batch from one frame (official D-NeRF)
+    grid_update_every: int = spec(16, lo=1)       # point_sampler occupancy: re-estimate the grid this often
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    precision: Precision = "bf16"
+    chunk: int = spec(8192, lo=64, hi=1 << 22)
+    max_views: int = spec(0, lo=0)                # 0 = every test view
+    gif_frames: int = spec(24, lo=0, hi=360)      # turntable / time-sweep GIF frames; 0 = none
+    gif_resolution: int = spec(100, lo=8, hi=800)
+
+
+def check_field_family(cfg: FieldConfig, allowed: tuple[str, ...], key_path: str) -> None:
+    if cfg.field not in allowed:
+        raise ConfigError(f"{key_path}.field: {cfg.field!r} does not fit this stage; allowed here: "
+                          + ", ".join(repr(a) for a in allowed))
+
+
+@dataclass(frozen=True)
+class MemberRun:
+    """What a NeRF training stage reads for one member (variant / model): its field, the shared training knobs,
+    and how to load the scene."""
+    field: FieldConfig
+    train: NeRFTrainConfig
+    data: SceneLoadConfig
+
+
+@dataclass(frozen=True)
+class GroupEval:
+    """What a NeRF evaluation stage reads: the names and seeds of the group's runs, its knobs, the scene loading."""
+    names: tuple[str, ...]
+    seeds: tuple[int, ...]
+    eval: EvalConfig
+    data: SceneLoadConfig
+
+
+def member_run(params, stage: str, members: str, name: str, data_key: str, allowed: tuple[str, ...]) -> MemberRun:
+    """``<stage>.<members>.<name>`` over ``<stage>.defaults``, ``<stage>.train`` and the training part of
+    ``data_key`` (resolution, background; not the test split)."""
+    key = f"{stage}.{members}.{name}"
+    field = load_section(FieldConfig, key, params, defaults=f"{stage}.defaults")
+    check_field_family(field, allowed, key)
+    return MemberRun(field, load_section(NeRFTrainConfig, f"{stage}.train", params),
+                     load_section(SceneLoadConfig, data_key, params, keys=TRAIN_LOAD_KEYS))
+
+
+def group_eval(params, stage: str, members: str, eval_key: str, data_key: str) -> GroupEval:
+    """The member names and seeds of training stage ``stage``, ``eval_key``'s knobs and the evaluation part of
+    ``data_key`` (with the test split)."""
+    return GroupEval(member_names(f"{stage}.{members}", params), load_list(f"{stage}.seeds", params),
+                     load_section(EvalConfig, eval_key, params),
+                     load_section(SceneLoadConfig, data_key, params, keys=EVAL_LOAD_KEYS))

@@ -1,0 +1,125 @@
+"""Checks of dvc.yaml against the code (used by tests/test_dvc_deps.py): every stage's deps cover the import
+closure of its script, and its declared params are exactly the params its code reads.
+
+Which params a stage reads is recorded, not guessed: every stage module has ``parser()`` and
+``configure(params, args)`` (the part of the stage that reads params.yaml, before any data), and ``configure`` is
+called with a mapping that records each value and each key set it hands out. Nothing is trained.
+"""
+from __future__ import annotations
+
+import importlib.util
+import shlex
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+
+import yaml
+
+from nerfpipe.provenance import import_closure
+
+
+class RecordingMapping(Mapping):
+    """A read-only view of a params mapping that records the dotted paths of what is read: scalar and list values
+    (``a.b.c``) and key sets (iterating ``a.b`` records ``a.b``)."""
+
+    def __init__(self, data: Mapping, path: str = "", reads: set | None = None):
+        self._data, self._path = data, path
+        self.reads: set[str] = set() if reads is None else reads
+
+    def _child(self, key) -> str:
+        return f"{self._path}.{key}" if self._path else str(key)
+
+    def __getitem__(self, key):
+        value = self._data[key]
+        path = self._child(key)
+        if isinstance(value, Mapping):
+            return RecordingMapping(value, path, self.reads)
+        self.reads.add(path)
+        return value
+
+    def __iter__(self):
+        if self._path:
+            self.reads.add(self._path)
+        return iter(self._data)
+
+    def __len__(self):
+        return len(self._data)
+
+
+def stage_records(repo: Path) -> list[dict]:
+    """Every stage of ``repo``'s dvc.yaml (foreach / matrix expanded): name, cmd, file deps and params."""
+    from dvc.repo import Repo
+    out = []
+    with Repo(str(repo)) as r:
+        for stage in r.index.stages:
+            deps, params = [], []
+            for dep in stage.deps:
+                if hasattr(dep, "params") and dep.def_path.endswith("params.yaml"):
+                    params.extend(dep.params or [])
+                else:
+                    deps.append(dep.def_path)
+            out.append({"name": stage.name, "cmd": stage.cmd, "deps": deps, "params": params})
+    return out
+
+
+def _script(cmd: str) -> tuple[str, list[str]]:
+    argv = shlex.split(cmd)
+    if argv[:2] != ["python", "-m"]:
+        raise AssertionError(f"cmd {cmd!r}: expected 'python -m stages.<name> ...' (so the workspace's nerfpipe "
+                             f"is imported)")
+    return argv[2], argv[3:]
+
+
+def _covered(path: str, deps: list[str]) -> bool:
+    return any(path == d or path.startswith(d.rstrip("/") + "/") for d in deps)
+
+
+def dependency_problems(repo: Path) -> list[str]:
+    """Code files a stage imports but does not depend on, and nerfpipe deps it does not import."""
+    problems = []
+    repo = Path(repo).resolve()
+    for rec in stage_records(repo):
+        module, _ = _script(rec["cmd"])
+        script = repo.joinpath(*module.split(".")).with_suffix(".py")
+        needed = [f"stages/{script.name}"] + [str(p.relative_to(repo)) for p in import_closure(script, repo)]
+        for path in needed:
+            if not _covered(path, rec["deps"]):
+                problems.append(f"{rec['name']}: imports {path} but no dep covers it")
+        for dep in rec["deps"]:
+            if dep.startswith("nerfpipe") and not any(_covered(p, [dep]) for p in needed):
+                problems.append(f"{rec['name']}: depends on {dep}, which its script never imports")
+    return problems
+
+
+def _under(path: str, prefix: str) -> bool:
+    return path == prefix or path.startswith(prefix + ".")
+
+
+def params_problems(repo: Path) -> list[str]:
+    """Params a stage reads but does not declare, and declared params it never reads."""
+    repo = Path(repo).resolve()
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    problems = []
+    for rec in stage_records(repo):
+        module_name, argv = _script(rec["cmd"])
+        module = _load_script(repo.joinpath(*module_name.split(".")).with_suffix(".py"))
+        args = module.parser().parse_args(argv)
+        recorder = RecordingMapping(params)
+        module.configure(recorder, args)
+        reads, declared = recorder.reads, rec["params"]
+        for read in sorted(reads):
+            if not any(_under(read, d) for d in declared):
+                problems.append(f"{rec['name']}: reads {read} but does not declare it in params")
+        for d in declared:
+            if not any(_under(r, d) for r in reads):
+                problems.append(f"{rec['name']}: declares {d} but never reads it")
+    return problems
+
+
+def _load_script(path: Path):
+    """The stage module at ``path`` (of this repo or of a copy), loaded under a private name."""
+    spec = importlib.util.spec_from_file_location(f"_stage_{abs(hash(str(path)))}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module      # dataclasses look their module up while the class is built
+    spec.loader.exec_module(module)
+    return module

@@ -1,0 +1,41 @@
+"""dvc.yaml stays true to the code: each stage depends on every nerfpipe file its script imports (directly or not)
+and on exactly the params its code reads, so a cached result always matches the code and params behind it."""
+from __future__ import annotations
+
+import re
+
+from tests.conftest import REPO
+from tests.dvc_checks import dependency_problems, params_problems
+from tests.pipeline_utils import copy_repo
+
+
+def test_every_stage_depends_on_its_import_closure():
+    assert dependency_problems(REPO) == []
+
+
+def test_every_stage_declares_exactly_the_params_it_reads():
+    assert params_problems(REPO) == []
+
+
+def test_a_removed_dependency_line_is_caught(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    text = (repo / "dvc.yaml").read_text()
+    # drop the renderer folder from the static training stage only
+    block = re.search(r"  train_static:\n.*?\n\n", text, re.S).group(0)
+    (repo / "dvc.yaml").write_text(text.replace(block, block.replace("      - nerfpipe/render\n", "", 1)))
+    problems = dependency_problems(repo)
+    assert problems and all(p.startswith("train_static@") for p in problems)
+    assert any("imports nerfpipe/render/renderer.py but no dep covers it" in p for p in problems)
+
+
+def test_an_over_declared_param_is_caught(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    text = (repo / "dvc.yaml").read_text()
+    block = re.search(r"  pretrain:\n.*?\n\n", text, re.S).group(0)
+    edited = block.replace("      - data.dynamic.white_background\n",
+                           "      - data.dynamic.white_background\n      - data.dynamic.test_split\n", 1)
+    (repo / "dvc.yaml").write_text(text.replace(block, edited))
+    problems = params_problems(repo)
+    assert problems and all("declares data.dynamic.test_split but never reads it" in p for p in problems)
+    assert {p.split(":")[0] for p in problems} == {"pretrain@tnerf-0", "pretrain@tnerf-1", "pretrain@dnerf-0",
+                                                   "pretrain@dnerf-1"}
