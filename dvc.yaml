@@ -203,6 +203,7 @@ stages:
       - nerfpipe/mlp.py
       - nerfpipe/model.py
       - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
       - nerfpipe/provenance.py
       - nerfpipe/render
       - nerfpipe/runs.py
@@ -247,6 +248,7 @@ stages:
       - nerfpipe/metrics.py
       - nerfpipe/mlp.py
       - nerfpipe/model.py
+      - nerfpipe/profiling.py
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
@@ -301,6 +303,7 @@ stages:
       - nerfpipe/mlp.py
       - nerfpipe/model.py
       - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
       - nerfpipe/provenance.py
       - nerfpipe/render
       - nerfpipe/runs.py
@@ -345,6 +348,7 @@ stages:
       - nerfpipe/metrics.py
       - nerfpipe/mlp.py
       - nerfpipe/model.py
+      - nerfpipe/profiling.py
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
@@ -366,6 +370,435 @@ stages:
       - reports/figures/pretrain:
           cache: false
 
+  # ------------------------------------------------------------------ report Secs. 5-6: guided fine-tuning
+  weightmap_mse:
+    foreach: ${finetune.seeds}
+    do:
+      cmd: python -m stages.weightmap_mse --seed ${item}
+      params:
+        - weightmaps.mse
+        - data.dynamic.resolution
+        - data.dynamic.white_background
+      deps:
+        - stages/weightmap_mse.py
+        - nerfpipe/__init__.py
+        - nerfpipe/cameras.py
+        - nerfpipe/checks.py
+        - nerfpipe/cli.py
+        - nerfpipe/config/__init__.py
+        - nerfpipe/config/core.py
+        - nerfpipe/config/finetune.py
+        - nerfpipe/config/nerf.py
+        - nerfpipe/config/scenes.py
+        - nerfpipe/data/__init__.py
+        - nerfpipe/data/from_config.py
+        - nerfpipe/data/loader.py
+        - nerfpipe/encoding.py
+        - nerfpipe/errors.py
+        - nerfpipe/fields
+        - nerfpipe/figures.py
+        - nerfpipe/images.py
+        - nerfpipe/mlp.py
+        - nerfpipe/model.py
+        - nerfpipe/profiling.py
+        - nerfpipe/render
+        - nerfpipe/runs.py
+        - nerfpipe/runtime.py
+        - nerfpipe/tracking.py
+        - nerfpipe/utils.py
+        - nerfpipe/weightmap_figures.py
+        - nerfpipe/weightmaps.py
+        - data/scenes/dynamic
+        - runs/pretrain/${weightmaps.mse.model}-${item}
+      outs:
+        - runs/weightmaps/mse-${item}
+      plots:
+        - reports/figures/weightmaps/mse-${item}.png:
+            cache: false
+
+  weightmap_delta:
+    foreach: ${finetune.seeds}
+    do:
+      cmd: python -m stages.weightmap_delta --seed ${item}
+      params:
+        - weightmaps.delta
+        - data.dynamic.resolution
+        - data.dynamic.white_background
+      deps:
+        - stages/weightmap_delta.py
+        - nerfpipe/__init__.py
+        - nerfpipe/cameras.py
+        - nerfpipe/checks.py
+        - nerfpipe/cli.py
+        - nerfpipe/config/__init__.py
+        - nerfpipe/config/core.py
+        - nerfpipe/config/finetune.py
+        - nerfpipe/config/nerf.py
+        - nerfpipe/config/scenes.py
+        - nerfpipe/data/__init__.py
+        - nerfpipe/data/from_config.py
+        - nerfpipe/data/loader.py
+        - nerfpipe/encoding.py
+        - nerfpipe/errors.py
+        - nerfpipe/fields
+        - nerfpipe/figures.py
+        - nerfpipe/images.py
+        - nerfpipe/mlp.py
+        - nerfpipe/model.py
+        - nerfpipe/profiling.py
+        - nerfpipe/render
+        - nerfpipe/runs.py
+        - nerfpipe/runtime.py
+        - nerfpipe/tracking.py
+        - nerfpipe/utils.py
+        - nerfpipe/weightmap_figures.py
+        - nerfpipe/weightmaps.py
+        - data/scenes/dynamic
+        - runs/pretrain/${weightmaps.delta.model}-${item}
+      outs:
+        - runs/weightmaps/delta-${item}
+      metrics:
+        - metrics/weightmaps/delta-${item}.json:
+            cache: false
+      plots:
+        - reports/figures/weightmaps/delta-${item}.png:
+            cache: false
+
+  finetune_uniform:
+    matrix:
+      model: ${finetune.uniform.models}
+      seed: ${finetune.seeds}
+    cmd: python -m stages.finetune --sampler uniform --model ${item.model} --seed ${item.seed}
+    params:
+      - finetune.train
+      - finetune.eval
+      - finetune.eval_at
+      - pretrain.train.steps
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+      - data.dynamic.test_split
+    deps:
+      - stages/finetune.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/finetune.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/evaluate.py
+      - nerfpipe/fields
+      - nerfpipe/finetune.py
+      - nerfpipe/images.py
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - nerfpipe/weightmaps.py
+      - data/scenes/dynamic
+      - runs/pretrain/${item.model}-${item.seed}
+    outs:
+      - runs/finetune/${item.model}-uniform-${item.seed}
+      - logs/finetune/${item.model}-uniform-${item.seed}
+    metrics:
+      - metrics/finetune/${item.model}-uniform-${item.seed}.json:
+          cache: false
+
+  finetune_mse:
+    matrix:
+      model: ${finetune.mse.models}
+      seed: ${finetune.seeds}
+    cmd: python -m stages.finetune --sampler mse --model ${item.model} --seed ${item.seed}
+    params:
+      - finetune.train
+      - finetune.eval
+      - finetune.eval_at
+      - finetune.mse.uniform_fraction
+      - finetune.mse.refresh_every
+      - weightmaps.mse.patch
+      - weightmaps.mse.exponent
+      - weightmaps.mse.precision
+      - weightmaps.mse.chunk
+      - pretrain.train.steps
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+      - data.dynamic.test_split
+    deps:
+      - stages/finetune.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/finetune.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/evaluate.py
+      - nerfpipe/fields
+      - nerfpipe/finetune.py
+      - nerfpipe/images.py
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - nerfpipe/weightmaps.py
+      - data/scenes/dynamic
+      - runs/pretrain/${item.model}-${item.seed}
+      - runs/weightmaps/mse-${item.seed}
+    outs:
+      - runs/finetune/${item.model}-mse-${item.seed}
+      - logs/finetune/${item.model}-mse-${item.seed}
+    metrics:
+      - metrics/finetune/${item.model}-mse-${item.seed}.json:
+          cache: false
+
+  finetune_delta:
+    matrix:
+      model: ${finetune.delta.models}
+      seed: ${finetune.seeds}
+    cmd: python -m stages.finetune --sampler delta --model ${item.model} --seed ${item.seed}
+    params:
+      - finetune.train
+      - finetune.eval
+      - finetune.eval_at
+      - finetune.delta.mix
+      - finetune.delta.uniform_fraction
+      - pretrain.train.steps
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+      - data.dynamic.test_split
+    deps:
+      - stages/finetune.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/finetune.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/evaluate.py
+      - nerfpipe/fields
+      - nerfpipe/finetune.py
+      - nerfpipe/images.py
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - nerfpipe/weightmaps.py
+      - data/scenes/dynamic
+      - runs/pretrain/${item.model}-${item.seed}
+      - runs/weightmaps/delta-${item.seed}
+    outs:
+      - runs/finetune/${item.model}-delta-${item.seed}
+      - logs/finetune/${item.model}-delta-${item.seed}
+    metrics:
+      - metrics/finetune/${item.model}-delta-${item.seed}.json:
+          cache: false
+
+  eval_finetune:
+    cmd: python -m stages.eval_finetune
+    params:
+      - finetune.seeds
+      - finetune.eval_at
+      - finetune.uniform.models
+      - finetune.mse.models
+      - finetune.delta.models
+      - pretrain.train.steps
+      - eval_finetune
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+      - data.dynamic.test_split
+    deps:
+      - stages/eval_finetune.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/finetune.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/evaluate.py
+      - nerfpipe/fields
+      - nerfpipe/figures.py
+      - nerfpipe/finetune_figures.py
+      - nerfpipe/finetune_table.py
+      - nerfpipe/images.py
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/profiling.py
+      - nerfpipe/render
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/utils.py
+      - data/scenes/dynamic
+      - metrics/finetune
+      - runs/finetune
+    metrics:
+      - metrics/finetune_perceptual:
+          cache: false
+    plots:
+      - reports/tables/finetune.csv:
+          cache: false
+          template: scatter
+          x: step
+          y: psnr
+      - reports/figures/finetune:
+          cache: false
+
+  # ------------------------------------------------------------------ stability: where methods fail
+  stability_static:
+    matrix:
+      member: ${stability.static}
+      lr_scale: ${stability.lr_scales}
+    cmd: python -m stages.stability --group static --member ${item.member} --lr-scale ${item.lr_scale}
+    params:
+      - stability.steps
+      - stability.seed
+      - stability.collapse_opacity
+      - stability.stall_db
+      - train_static.train
+      - train_static.defaults
+      - train_static.variants.${item.member}
+      - data.static.resolution
+      - data.static.white_background
+    deps:
+      - stages/stability.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/fields
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - data/scenes/static
+    metrics:
+      - metrics/stability/${item.member}-x${item.lr_scale}.json:
+          cache: false
+
+  stability_dynamic:
+    matrix:
+      member: ${stability.dynamic}
+      lr_scale: ${stability.lr_scales}
+    cmd: python -m stages.stability --group dynamic --member ${item.member} --lr-scale ${item.lr_scale}
+    params:
+      - stability.steps
+      - stability.seed
+      - stability.collapse_opacity
+      - stability.stall_db
+      - pretrain.train
+      - pretrain.defaults
+      - pretrain.models.${item.member}
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+    deps:
+      - stages/stability.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/fields
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - data/scenes/dynamic
+    metrics:
+      - metrics/stability/${item.member}-x${item.lr_scale}.json:
+          cache: false
+
   # ------------------------------------------------------------------ the write-up
   report:
     cmd: python -m stages.report
@@ -382,6 +815,8 @@ stages:
       - reports/tables/ablation2d.csv
       - reports/tables/static.csv
       - reports/tables/pretrain.csv
+      - reports/tables/finetune.csv
+      - metrics/weightmaps
       - data/image
       - data/scenes/static/scene_info.json
       - data/scenes/dynamic/scene_info.json
@@ -398,5 +833,8 @@ plots:
       x: step
       y: psnr
   - logs/pretrain:
+      x: step
+      y: psnr
+  - logs/finetune:
       x: step
       y: psnr

@@ -78,6 +78,7 @@ train_static:
     grid_resolution: 64
     grid_threshold: 0.01
     grid_decay: 0.8
+    grid_update_fraction: 0.25  # re-estimate 1/4 of the cells + the occupied ones per update (static: 16 % faster, -0.06 dB)
   variants:
     nerf5d:      {field: nerf5d}
     nerf3d:      {field: nerf3d}
@@ -91,6 +92,8 @@ eval_static:
   max_views: 0              # 0 = every test view
   gif_frames: 24
   gif_resolution: 100
+  perceptual: [msssim, vif, detail]   # beside PSNR / SSIM; drop one to rerun only the evaluations
+  crop: 48                  # *_moving metrics: a 48 px square around the moving pixels (dynamic scenes)
 
 pretrain:
   seeds: [0, 1]
@@ -122,6 +125,7 @@ pretrain:
     grid_resolution: 64
     grid_threshold: 0.01
     grid_decay: 0.8
+    grid_update_fraction: 1.0   # every cell every update: 1/4 cost 0.3-0.4 dB on the moving scene (bench/levers.py)
   models:
     tnerf: {field: tnerf, time_freqs: 6}
     dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: []}
@@ -132,3 +136,52 @@ eval_pretrain:
   max_views: 0
   gif_frames: 24
   gif_resolution: 100
+  perceptual: [msssim, vif, detail]
+  crop: 48
+
+weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samplers (one map per pretrained seed)
+  mse:
+    model: dnerf            # the pretrained model whose errors on the training frames give the map
+    patch: 10               # MSE per 10 x 10 block (edge blocks kept)
+    exponent: 0.4           # a block N times worse is drawn N^0.4 times as often
+    precision: bf16
+    chunk: 8192
+  delta:
+    model: dnerf            # a pretrained D-NeRF: its deformation dx marks the moving region
+    n_samples: 64           # equally spaced points per ray (over the scene box)
+    threshold: {method: otsu, value: 0.0}   # otsu | quantile (value in (0, 1)) | absolute (value >= 0)
+    chunk: 4096
+
+finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
+  seeds: [0, 1]             # run seed k starts from the pretrained run of seed k (and its weight maps)
+  eval_at: [1.4, 1.7, 2.0]  # multiples of pretrain.train.steps; the report's: [2.0, 2.8, 3.8] (delta: 4.0)
+  train:
+    batch_rays: 1024
+    lr: 4.0e-4              # where pretraining ended, decaying to lr_final at the last evaluation
+    lr_final: 1.0e-4
+    precision: bf16
+    log_every: 25
+    checkpoint_every: 250
+    chunk: 8192
+    grid_update_every: 16
+  eval:
+    precision: bf16
+    chunk: 8192
+    max_views: 0            # 0 = every test frame
+  uniform: {models: [dnerf, tnerf]}    # the baseline of both comparisons
+  mse: {models: [dnerf], uniform_fraction: 0.0, refresh_every: 0}   # Sec. 5 on D-NeRF
+  delta: {models: [tnerf], mix: 0.5, uniform_fraction: 0.0}         # Sec. 6 on T-NeRF
+
+eval_finetune:
+  frame: 0                  # the test frame of the figures
+  crop: 48                  # side of the crop around the moving part (px): figures and the *_moving metrics
+  perceptual: [msssim, vif, detail]   # scored here on every evaluation step's saved renders
+
+stability:                  # where methods fail: short runs with the learning rate (and its final value) scaled
+  steps: 300
+  seed: 0
+  lr_scales: [1, 8, 32]
+  static: [nerf5d, nerf5d_nope]   # members of train_static.variants
+  dynamic: [dnerf]                # members of pretrain.models
+  collapse_opacity: 0.01    # mean held-out opacity below this: collapsed (renders the background only)
+  stall_db: 1.0             # less than this above the background's PSNR: stalled

@@ -19,7 +19,8 @@ from .tables import seed_table
 from .utils import write_json
 
 # Columns of the static / pretrain tables: mean (and _std over seeds) of the scores, mean of the costs.
-SCORE_KEYS = ("psnr", "ssim", "psnr_min_view", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static")
+SCORE_KEYS = ("psnr", "ssim", "psnr_min_view", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static",
+              *(f"{m}{part}" for m in metrics.PERCEPTUAL for part in ("", "_moving")))
 COST_KEYS = ("train_seconds", "ms_per_step", "samples_per_ray", "render_seconds_per_view", "peak_rss_mb",
              "grid_fallbacks", "final_val_opacity")
 FIRST_KEYS = ("field", "point_sampler", "params", "steps")
@@ -35,7 +36,8 @@ def evaluate_group(train_stage: str, group: str, names: tuple[str, ...], seeds: 
     for name in names:
         for seed in seeds:
             layout = RunLayout.of(train_stage, name, seed)
-            res, views = evaluate_run(layout.out, test, device, precision=ev.precision, chunk=ev.chunk)
+            res, views = evaluate_run(layout.out, test, device, precision=ev.precision, chunk=ev.chunk,
+                                      perceptual=ev.perceptual, crop=ev.crop)
             results[(name, seed)] = res
             write_json({"name": name, **res}, Path("metrics") / group / f"{layout.run}.json")
             if seed == seeds[0]:

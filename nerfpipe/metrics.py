@@ -95,3 +95,102 @@ def psnr_masked(pred, target, mask) -> float:
     if not mask.any():
         return math.nan
     return mse_to_psnr(float(np.mean((p[mask] - t[mask]) ** 2)))
+
+
+# ------------------------------------------------------------------------------------------------- perceptual
+# Metrics that need no downloaded weights (LPIPS needs torchvision and backbone weights fetched at run time; neither
+# fits here). From torchmetrics: multi-scale SSIM and pixel-domain VIF; and a plain detail ratio written here. Each
+# takes float images in [0, 1], (H, W, 3). torchmetrics' spatial correlation coefficient was left out: it scores a
+# window without high-frequency content as 0 even when both images agree, so a perfect render on a white
+# background scores well below 1.
+PERCEPTUAL = ("msssim", "vif", "detail")
+# Three scales (the first three of Wang et al.'s five weights, renormalised): torchmetrics' five-scale MS-SSIM with an
+# 11-pixel window needs images of at least 176 px; three scales need 44, which fits the 100 px default and crops.
+MSSSIM_BETAS = tuple(b / sum((0.0448, 0.2856, 0.3001)) for b in (0.0448, 0.2856, 0.3001))
+MSSSIM_MIN_SIZE = 44
+VIF_MIN_SIZE = 41
+
+
+def _nchw(name: str, x) -> torch.Tensor:
+    a = _as_numpy(name, x)
+    if a.ndim != 3 or a.shape[-1] != 3:
+        raise ValueError(f"{name}: expected an (H, W, 3) image, got shape {a.shape}")
+    return torch.from_numpy(a).permute(2, 0, 1)[None].double()
+
+
+def _min_size(name: str, pred, minimum: int) -> None:
+    h, w = np.shape(pred)[:2]
+    if min(h, w) < minimum:
+        raise ValueError(f"{name} needs images of at least {minimum}x{minimum} pixels, got {h}x{w} "
+                         f"(evaluate a larger crop, or leave {name} out of the perceptual list)")
+
+
+def msssim(pred, target) -> float:
+    """Multi-scale SSIM (Wang et al. 2003) over 3 scales, 11-px Gaussian window (sigma 1.5), data range 1; 1 is
+    perfect. Negative contrast terms are clamped at 0 (torchmetrics' ``normalize="relu"``) so the powers are real."""
+    _min_size("msssim", pred, MSSSIM_MIN_SIZE)
+    from torchmetrics.functional.image import multiscale_structural_similarity_index_measure as ms_ssim
+    p, t = _nchw("pred", pred), _nchw("target", target)
+    return float(ms_ssim(p, t, data_range=1.0, betas=MSSSIM_BETAS, normalize="relu"))
+
+
+def vif(pred, target) -> float:
+    """Pixel-domain visual information fidelity (Sheikh and Bovik 2006) on 8-bit-scaled images (its noise variance
+    2.0 is in grey levels); 1 for identical images, lower for loss of information."""
+    _min_size("vif", pred, VIF_MIN_SIZE)
+    from torchmetrics.functional.image import visual_information_fidelity
+    return float(visual_information_fidelity(_nchw("pred", pred) * 255.0, _nchw("target", target) * 255.0))
+
+
+_LAPLACIAN = np.array([[0.0, 1.0, 0.0], [1.0, -4.0, 1.0], [0.0, 1.0, 0.0]])
+
+
+def _laplacian(gray: np.ndarray) -> np.ndarray:
+    """4-neighbour Laplacian of the interior pixels (H-2, W-2)."""
+    return (gray[:-2, 1:-1] + gray[2:, 1:-1] + gray[1:-1, :-2] + gray[1:-1, 2:] - 4.0 * gray[1:-1, 1:-1])
+
+
+def detail(pred, target, mask=None) -> float:
+    """High-frequency energy of the render over that of the ground truth: sum of the squared Laplacian of the grey
+    image, over all interior pixels or those where ``mask``. 1 is as detailed as the truth, below 1 blurrier, above
+    1 noisier; NaN where the truth has no detail there."""
+    p, t = _check_pair(pred, target)
+    gray = (lambda a: a.mean(axis=-1)) if p.ndim == 3 else (lambda a: a)
+    lp, lt = _laplacian(gray(p)) ** 2, _laplacian(gray(t)) ** 2
+    if mask is not None:
+        m = np.asarray(mask, bool)[1:-1, 1:-1]
+        lp, lt = lp[m], lt[m]
+    denom = float(lt.sum())
+    return float(lp.sum()) / denom if denom > 0 else math.nan
+
+
+PERCEPTUAL_FUNCTIONS = {"msssim": msssim, "vif": vif, "detail": detail}
+
+
+def moving_crop(mask: np.ndarray | None, height: int, width: int, side: int) -> tuple[int, int, int, int]:
+    """(top, left, bottom, right) of a ``side`` square centred on the mask's bounding box (on the frame's centre
+    if the mask is empty or absent), kept inside the frame."""
+    side = min(side, height, width)
+    if mask is not None and np.asarray(mask).any():
+        rows, cols = np.nonzero(mask)
+        cy, cx = (rows.min() + rows.max()) / 2, (cols.min() + cols.max()) / 2
+    else:
+        cy, cx = height / 2, width / 2
+    top = int(np.clip(round(cy - side / 2), 0, height - side))
+    left = int(np.clip(round(cx - side / 2), 0, width - side))
+    return top, left, top + side, left + side
+
+
+def perceptual(pred, target, names=PERCEPTUAL, *, mask=None, crop: tuple[int, int, int, int] | None = None) -> dict:
+    """The metrics ``names`` on the whole image and, with ``mask`` (the moving pixels) and ``crop`` (top, left,
+    bottom, right around them), ``<name>_moving``: window-based metrics on the crop, ``detail`` on the mask."""
+    unknown = [n for n in names if n not in PERCEPTUAL_FUNCTIONS]
+    if unknown:
+        raise ValueError(f"unknown perceptual metrics {unknown}; allowed: {', '.join(PERCEPTUAL)}")
+    out = {n: PERCEPTUAL_FUNCTIONS[n](pred, target) for n in names}
+    if mask is not None and crop is not None and np.asarray(mask).any():
+        top, left, bottom, right = crop
+        p, t = np.asarray(pred)[top:bottom, left:right], np.asarray(target)[top:bottom, left:right]
+        for n in names:
+            out[f"{n}_moving"] = detail(pred, target, mask) if n == "detail" else PERCEPTUAL_FUNCTIONS[n](p, t)
+    return out

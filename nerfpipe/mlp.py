@@ -10,6 +10,9 @@ from .checks import check_tensor
 
 OutActivation = Literal["none", "sigmoid", "relu", "softplus"]
 _ACTIVATIONS = {"none": nn.Identity, "sigmoid": nn.Sigmoid, "relu": nn.ReLU, "softplus": nn.Softplus}
+# ReLU in place on each linear layer's fresh output: the same numbers, one allocation and one pass over memory less
+# per layer (a 4x128 field's training step on 13k points: 29.5 -> 25.9 ms here). bench/levers.py switches it off.
+INPLACE_RELU = True
 
 
 class MLP(nn.Module):
@@ -46,8 +49,9 @@ class MLP(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         check_tensor("x", x, last_dim=self.in_dim)
         h = x
+        relu = torch.relu_ if INPLACE_RELU else torch.relu
         for i, layer in enumerate(self.layers):
-            h = torch.relu(layer(h))
+            h = relu(layer(h))
             if i in self.skips:
                 h = torch.cat([x[..., :self.skip_dim].to(h.dtype), h], dim=-1)
         if self.head is None:

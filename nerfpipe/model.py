@@ -116,7 +116,8 @@ def build_model(cfg: FieldConfig, device: torch.device) -> NeRFModel:
     fine = make_field(cfg.field, **field_kwargs(cfg)).to(device) if cfg.fine_network else None
     grid = None
     if cfg.point_sampler == "occupancy":
-        grid = OccupancyGrid(cfg.scene_bound, cfg.grid_resolution, cfg.grid_threshold, cfg.grid_decay).to(device)
+        grid = OccupancyGrid(cfg.scene_bound, cfg.grid_resolution, cfg.grid_threshold, cfg.grid_decay,
+                             cfg.grid_update_fraction).to(device)
     return NeRFModel(cfg, coarse, fine, grid)
 
 

@@ -78,6 +78,13 @@ class PixelSampler:
     def describe(self) -> dict:
         return {"pixel_sampler": self.kind, "fallback": self.fallback}
 
+    def state(self) -> dict:
+        """What a resume checkpoint must carry beyond the generator (a refreshed weight map)."""
+        return {}
+
+    def restore(self, state: dict) -> None:
+        pass
+
 
 class OneFrameSampler(PixelSampler):
     kind = "one_frame"
@@ -111,10 +118,30 @@ class WeightedSampler(PixelSampler):
         weights = torch.as_tensor(weights).detach().double().cpu().reshape(-1)
         super().__init__(weights.numel(), batch, generator, device)
         self.n_uniform, self.n_guided = _split(batch, uniform_fraction)
+        self.refreshed = False
         self.set_weights(weights)
 
+    def refresh(self, weights: torch.Tensor | np.ndarray) -> None:
+        """A new weight map during fine-tuning (the resume checkpoint then carries it)."""
+        self.set_weights(weights)
+        self.refreshed = True
+
+    def state(self) -> dict:
+        if not self.refreshed:
+            return {}
+        return {"weights": self.probabilities_guided().float()}
+
+    def restore(self, state: dict) -> None:
+        if "weights" in state:
+            self.refresh(state["weights"])
+
+    def probabilities_guided(self) -> torch.Tensor:
+        if self.cdf is None:
+            return torch.zeros(self.n_pixels, dtype=torch.float64)
+        return torch.diff(self.cdf, prepend=torch.zeros(1, dtype=torch.float64))
+
     def set_weights(self, weights: torch.Tensor | np.ndarray) -> None:
-        """Replace the weight map (a refresh during fine-tuning); a map that cannot guide falls back to uniform."""
+        """Replace the weight map; a map that cannot guide falls back to uniform (``fallback`` says why)."""
         w = torch.as_tensor(weights).detach().double().cpu().reshape(-1)
         if w.numel() != self.n_pixels:
             raise ValueError(f"weights: expected {self.n_pixels} values, one per training pixel, got {w.numel()}")
@@ -135,9 +162,8 @@ class WeightedSampler(PixelSampler):
         uniform = torch.full((self.n_pixels,), 1.0 / self.n_pixels, dtype=torch.float64)
         if self.cdf is None:
             return uniform
-        guided = torch.diff(self.cdf, prepend=torch.zeros(1, dtype=torch.float64))
         share = self.n_uniform / self.batch
-        return share * uniform + (1 - share) * guided
+        return share * uniform + (1 - share) * self.probabilities_guided()
 
     def _draw(self) -> torch.Tensor:
         if self.cdf is None:

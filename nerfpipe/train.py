@@ -31,19 +31,31 @@ from .runs import RunLayout
 from .runtime import autocast, pick_device, seed_everything
 from .tracking import StepLog
 from .utils import array_digest, fingerprint, peak_rss_mb, progress_bar, write_json
+from .profiling import phase
 
 # Simulates a kill right after the checkpoint of this step is written (tests of `dvc repro` resuming).
 STOP_AFTER_STEP_ENV = "NERFPIPE_STOP_AFTER_STEP"
 
 
+@dataclass
+class StepContext:
+    """What a hook sees after a step: the model, the pixel sampler, and the clocks so far."""
+    step: int
+    model: NeRFModel
+    sampler: PixelSampler
+    train_seconds: float
+    sampler_seconds: float
+
+
 class TrainHook(Protocol):
     """Work at chosen steps of a run (evaluations of a fine-tuning run, refreshing a weight map). Its time is not
-    training time unless it says so (``counts_as_training``); ``state``/``restore`` carry it across a resume."""
+    training time unless it says so (``counts_as_training``: then it is the sampler's time too); ``state`` /
+    ``restore`` carry it across a resume."""
     counts_as_training: bool
 
     def due(self, step: int) -> bool: ...
 
-    def __call__(self, step: int, model: NeRFModel, train_seconds: float) -> None: ...
+    def __call__(self, ctx: StepContext) -> None: ...
 
     def state(self) -> dict: ...
 
@@ -156,6 +168,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         step, seconds_before = state["step"], state["train_seconds"]
         samples_total, sampler_seconds = state["samples_total"], state["sampler_seconds"]
         train_rows, val_rows = state["train_rows"], state["val_rows"]
+        sampler.restore(state["sampler"])
         for hook, hook_state in zip(hooks, state["hooks"]):
             hook.restore(hook_state)
         print(f"resuming from {store.latest} at step {step}")
@@ -171,6 +184,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
                     "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(),
                     "generator": generator.get_state(), "render_generator": render_gen.get_state(),
                     "torch_rng": torch.get_rng_state(), "hooks": [h.state() for h in hooks],
+                    "sampler": sampler.state(),
                     "train_rows": log.rows if log is not None else [],
                     "val_rows": val_log.rows if val_log is not None else []})
 
@@ -200,16 +214,17 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     while step < train_cfg.steps:
         t0 = time.perf_counter()
         if model.grid is not None and step % train_cfg.grid_update_every == 0 and step > 0:
-            with autocast(device, train_cfg.precision):
+            with autocast(device, train_cfg.precision), phase("grid_update"):
                 model.grid.update(density_fn, render_gen)
         t_draw = time.perf_counter()
-        idx = sampler.sample()
-        sampler_seconds += time.perf_counter() - t_draw
-        out = model.render_rays(bank.rays_o[idx], bank.rays_d[idx], near=train_data.near, far=train_data.far,
-                                times=None if bank.times is None else bank.times[idx], perturb=True,
+        with phase("pixel_batch"):
+            idx = sampler.sample()
+            sampler_seconds += time.perf_counter() - t_draw
+            rays_o, rays_d, target = bank.rays_o[idx], bank.rays_d[idx], bank.rgb[idx]
+            times = None if bank.times is None else bank.times[idx]
+        out = model.render_rays(rays_o, rays_d, near=train_data.near, far=train_data.far, times=times, perturb=True,
                                 white_background=train_data.white_background, precision=train_cfg.precision,
                                 generator=render_gen)
-        target = bank.rgb[idx]
         loss = torch.mean((out["coarse"]["rgb"] - target) ** 2)
         last = out["coarse"]
         if out["fine"] is not None:
@@ -220,10 +235,12 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
                 f"non-finite loss ({loss.item()}) at step {step + 1} of {field_cfg.field} with learning rate "
                 f"{scheduler.get_last_lr()[0]:.3g}; lower {lr_param} (the last checkpoint holds finite weights) "
                 f"or use precision: fp32")
-        optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        optimizer.step()
-        scheduler.step()
+        with phase("backward"):
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+        with phase("optimizer"):
+            optimizer.step()
+            scheduler.step()
         step += 1
         train_seconds += time.perf_counter() - t0
         running += float(torch.mean((last["rgb"].detach() - target) ** 2))
@@ -240,7 +257,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         for hook in hooks:
             if hook.due(step):
                 t_hook = time.perf_counter()
-                hook(step, model, train_seconds)
+                hook(StepContext(step, model, sampler, train_seconds, sampler_seconds))
                 if hook.counts_as_training:
                     spent = time.perf_counter() - t_hook
                     train_seconds += spent

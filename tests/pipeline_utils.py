@@ -40,6 +40,24 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
     p["pretrain"]["models"]["dnerf"].update(deform_depth=2, deform_width=16)
     for stage in ("eval_static", "eval_pretrain"):
         p[stage].update(TINY_EVAL)
+    p["weightmaps"]["mse"].update(patch=4, chunk=1024)
+    p["weightmaps"]["delta"].update(n_samples=8, chunk=1024)
+    p["finetune"]["seeds"] = seeds
+    p["finetune"]["eval_at"] = [1.5, 2.0]                     # steps 9 and 12 after 6 of pretraining
+    p["finetune"]["train"].update(batch_rays=64, precision="fp32", log_every=1, checkpoint_every=2, chunk=1024,
+                                  grid_update_every=2)
+    p["finetune"]["eval"].update(precision="fp32", chunk=1024)
+    p["eval_finetune"]["crop"] = 8
+    p["eval_finetune"]["perceptual"] = ["detail"]            # MS-SSIM / VIF need >= 44 / 41 px; tiny frames are 16
+    for stage in ("eval_static", "eval_pretrain"):
+        p[stage]["perceptual"], p[stage]["crop"] = ["detail"], 8
+    p["stability"].update(steps=6, lr_scales=[1, 64], static=["nerf3d"], dynamic=["tnerf"])
+
+
+def git_commit(repo: Path, message: str) -> None:
+    run = lambda *a: subprocess.run(["git", *a], cwd=repo, check=True, capture_output=True, text=True)
+    run("add", "-A")
+    run("-c", "user.name=nerfpipe tests", "-c", "user.email=tests@nerfpipe.invalid", "commit", "-q", "-m", message)
 
 
 def env_for(repo: Path) -> dict:

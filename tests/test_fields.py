@@ -187,3 +187,16 @@ def test_gradients_flow_to_all_parameters():
     (rgb.sum() + torch.nn.functional.softplus(sigma).sum()).backward()
     missing = [n for n, p in f.named_parameters() if p.grad is None]
     assert not missing
+
+
+@pytest.mark.parametrize("kind", ["nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf"])
+def test_density_alone_equals_the_density_of_a_full_forward(kind):
+    # the occupancy grid queries field.density: it must be the very sigma the renderer composites
+    f = _small(kind, **({"time_freqs": 3} if kind == "tnerf" else {}))
+    x, d, t = _inputs(128)
+    t = t + 0.05                                          # away from D-NeRF's exact t = 0 canonical frame
+    _, sigma = f(x, d, t)
+    assert torch.equal(f.density(x, t), sigma)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        _, sigma16 = f(x, d, t)
+        assert torch.equal(f.density(x, t), sigma16)

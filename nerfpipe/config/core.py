@@ -201,7 +201,8 @@ def load_section(cls: type, key_path: str, params: Mapping | None = None, params
                  *, keys: tuple[str, ...] | None = None, strict: bool = True, defaults: str | None = None):
     """Build ``cls`` from the dotted section ``key_path`` (e.g. ``data.static``) of params.yaml, strictly.
 
-    ``keys``: read only these keys of the section (a stage reads exactly the params it declares in dvc.yaml).
+    ``keys``: read only these keys of the section (a stage reads exactly the params it declares in dvc.yaml);
+    each must be present, the other fields keep their defaults.
     ``defaults``: a dotted section whose keys the member at ``key_path`` starts from (e.g. ``pretrain.defaults``
     for ``pretrain.models.tnerf``); the member's own keys win.
     """
@@ -210,7 +211,12 @@ def load_section(cls: type, key_path: str, params: Mapping | None = None, params
     if keys is not None:
         if not isinstance(node, Mapping):
             raise ConfigError(f"{key_path}: got {node!r}, expected a mapping")
+        missing = [k for k in keys if k not in node]
+        if strict and missing:
+            raise ConfigError(f"{key_path}.{missing[0]}: missing; every knob that shapes a result is a param "
+                              f"(docs/CONVENTIONS.md)")
         node = {k: node[k] for k in keys if k in node}
+        strict = False
     if defaults is not None:
         base = section(params, defaults, params_file)
         if not isinstance(base, Mapping) or not isinstance(node, Mapping):
@@ -219,10 +225,11 @@ def load_section(cls: type, key_path: str, params: Mapping | None = None, params
     return build(cls, node, key_path, strict=strict)
 
 
-def load_list(key_path: str, params: Mapping, item_type: type = int, params_file: str | Path = PARAMS_FILE) -> tuple:
-    """A list param such as ``pretrain.seeds``: a non-empty list of distinct ``item_type``."""
+def load_list(key_path: str, params: Mapping, item_type: type = int, params_file: str | Path = PARAMS_FILE, *,
+              allow_empty: bool = False) -> tuple:
+    """A list param such as ``pretrain.seeds``: a list of distinct ``item_type`` (non-empty unless allowed)."""
     value = _convert(section(params, key_path, params_file), tuple[item_type, ...], key_path)
-    if not value:
+    if not value and not allow_empty:
         raise ConfigError(f"{key_path}: empty; give at least one")
     if len(set(value)) != len(value):
         raise ConfigError(f"{key_path}: {list(value)} has repeated entries")

@@ -50,6 +50,7 @@ class FieldConfig:
     grid_resolution: int = spec(64, lo=2, hi=512)                    # occupancy: cells per box side
     grid_threshold: float = spec(0.01, lo=0.0, hi=0.99)              # occupancy: a cell is kept above this opacity
     grid_decay: float = spec(0.8, lo=0.0, hi=1.0)                    # occupancy: running max decays by this per update
+    grid_update_fraction: float = spec(1.0, lo=0.0, lo_open=True, hi=1.0)   # occupancy: share of cells re-estimated
 
     @property
     def dynamic(self) -> bool:
@@ -94,6 +95,9 @@ class NeRFTrainConfig:
     grid_update_every: int = spec(16, lo=1)       # point_sampler occupancy: re-estimate the grid this often
 
 
+PerceptualMetric = Literal["msssim", "vif", "detail"]
+
+
 @dataclass(frozen=True)
 class EvalConfig:
     precision: Precision = "bf16"
@@ -101,6 +105,8 @@ class EvalConfig:
     max_views: int = spec(0, lo=0)                # 0 = every test view
     gif_frames: int = spec(24, lo=0, hi=360)      # turntable / time-sweep GIF frames; 0 = none
     gif_resolution: int = spec(100, lo=8, hi=800)
+    perceptual: tuple[PerceptualMetric, ...] = ()  # metrics beside PSNR / SSIM (nerfpipe.metrics.PERCEPTUAL)
+    crop: int = spec(48, lo=8, hi=4096)           # side of the square around the moving pixels for *_moving
 
 
 def check_field_family(cfg: FieldConfig, allowed: tuple[str, ...], key_path: str) -> None:
@@ -143,3 +149,13 @@ def group_eval(params, stage: str, members: str, eval_key: str, data_key: str) -
     return GroupEval(member_names(f"{stage}.{members}", params), load_list(f"{stage}.seeds", params),
                      load_section(EvalConfig, eval_key, params),
                      load_section(SceneLoadConfig, data_key, params, keys=EVAL_LOAD_KEYS))
+
+
+@dataclass(frozen=True)
+class StabilityConfig:
+    """``stability``: short runs of named training members with their learning rate (and its final value)
+    multiplied, to find where a method diverges (non-finite loss), collapses (renders only the background) or stalls."""
+    steps: int = spec(300, lo=1, hi=1_000_000)
+    seed: int = spec(0, lo=0)
+    collapse_opacity: float = spec(0.01, lo=0.0, hi=1.0)   # mean held-out opacity below this: the field is empty
+    stall_db: float = spec(1.0, lo=0.0, hi=100.0)          # less than this above an empty field's PSNR: stalled

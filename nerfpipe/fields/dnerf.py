@@ -7,6 +7,7 @@ from torch import nn
 from ..encoding import REFERENCE_BASE, PositionalEncoding
 from ..mlp import MLP
 from .nerf import NeRFField, flatten_points, fp32_region
+from ..profiling import phase
 
 
 class DNeRFField(nn.Module):
@@ -38,9 +39,10 @@ class DNeRFField(nn.Module):
         lead = x.shape[:-1]
         x = flatten_points("x", x, 3)
         t = flatten_points("t", t, 1, x.shape[0])
-        with fp32_region(x):
+        with fp32_region(x), phase("encode"):
             h = torch.cat([self.xyz_enc(x), self.time_enc(t)], dim=-1)
-        raw = self.deform(h).float()
+        with phase("mlp"):
+            raw = self.deform(h).float()
         dx = torch.where(t == 0, torch.zeros_like(raw), raw)
         return dx.reshape(*lead, 3)
 
@@ -50,3 +52,9 @@ class DNeRFField(nn.Module):
             raise ValueError("a D-NeRF field needs t (N, 1); got t=None")
         dx = self.deformation(x, t)
         return self.canonical(x.float() + dx, d, None)
+
+    def density(self, x: torch.Tensor, t: torch.Tensor | None = None) -> torch.Tensor:
+        """sigma (N,) of the canonical field at x + dx(x, t), without the colour branch."""
+        if t is None:
+            raise ValueError("a D-NeRF field needs t (N, 1); got t=None")
+        return self.canonical.density(x.float() + self.deformation(x, t), None)

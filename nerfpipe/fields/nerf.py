@@ -9,6 +9,7 @@ from torch import nn
 from ..checks import check_tensor
 from ..encoding import REFERENCE_BASE, PositionalEncoding
 from ..mlp import MLP
+from ..profiling import phase
 
 SigmaActivation = Literal["relu", "softplus"]
 
@@ -60,11 +61,25 @@ class NeRFField(nn.Module):
         self.rgb_out = nn.Linear(width // 2, 3)
 
     def encode_inputs(self, x: torch.Tensor, t: torch.Tensor | None) -> torch.Tensor:
-        with fp32_region(x):
+        with fp32_region(x), phase("encode"):
             h = self.xyz_enc(x)
             if self.time_enc is not None:
                 h = torch.cat([h, self.time_enc(t)], dim=-1)
         return h
+
+    def _sigma(self, h: torch.Tensor) -> torch.Tensor:
+        raw_sigma = self.sigma_head(h).squeeze(-1).float()
+        return torch.relu(raw_sigma) if self.sigma_activation == "relu" else nn.functional.softplus(raw_sigma)
+
+    def density(self, x: torch.Tensor, t: torch.Tensor | None = None) -> torch.Tensor:
+        """sigma (N,) alone: the trunk and the density head, without the colour branch (occupancy-grid updates)."""
+        x = flatten_points("x", x, 3)
+        if self.uses_time:
+            if t is None:
+                raise ValueError("this field uses time (uses_time=True) but got t=None; pass t (N, 1)")
+            t = flatten_points("t", t, 1, x.shape[0])
+        with phase("mlp"):
+            return self._sigma(self.trunk(self.encode_inputs(x, t)))
 
     def forward(self, x: torch.Tensor, d: torch.Tensor | None = None, t: torch.Tensor | None = None
                 ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -79,13 +94,15 @@ class NeRFField(nn.Module):
             if t is None:
                 raise ValueError("this field uses time (uses_time=True) but got t=None; pass t (N, 1)")
             t = flatten_points("t", t, 1, n)
-        h = self.trunk(self.encode_inputs(x, t))
-        raw_sigma = self.sigma_head(h).squeeze(-1).float()
-        sigma = torch.relu(raw_sigma) if self.sigma_activation == "relu" else nn.functional.softplus(raw_sigma)
-        feat = self.feature(h)
+        h = self.encode_inputs(x, t)
         if self.dir_enc is not None:
-            with fp32_region(d):
+            with fp32_region(d), phase("encode"):
                 enc_d = self.dir_enc(d)
-            feat = torch.cat([feat, enc_d.to(feat.dtype)], dim=-1)
-        rgb = torch.sigmoid(self.rgb_out(torch.relu(self.rgb_hidden(feat))).float())
+        with phase("mlp"):
+            h = self.trunk(h)
+            sigma = self._sigma(h)
+            feat = self.feature(h)
+            if self.dir_enc is not None:
+                feat = torch.cat([feat, enc_d.to(feat.dtype)], dim=-1)
+            rgb = torch.sigmoid(self.rgb_out(torch.relu(self.rgb_hidden(feat))).float())
         return rgb.reshape(*lead, 3), sigma.reshape(lead)

@@ -10,6 +10,7 @@ import torch
 from torch import nn
 
 from ..checks import check_tensor
+from .batching import call_padded
 from .point_sampling import ray_bounds, stratified_samples, uniform_like
 
 
@@ -43,9 +44,13 @@ class OccupancyGrid(nn.Module):
     ``decay`` 0.8 per update (nerfacc: 0.95) lets the short CPU schedules prune early floaters within ~20 updates.
     If every estimate is 0 (a ReLU density dead everywhere) no cell would pass, no sample would reach the network
     again and nothing could re-occupy a cell: the update then keeps the grid full and counts it in ``fallbacks``.
+    ``update_fraction`` < 1 re-estimates only that share of the cells (drawn at random) plus every occupied cell
+    per update, after ``round(1 / update_fraction)`` updates of all cells (nerfacc does the same with 1/4); the
+    other cells only decay.
     """
 
-    def __init__(self, bound: float = 1.5, resolution: int = 64, threshold: float = 0.01, decay: float = 0.8):
+    def __init__(self, bound: float = 1.5, resolution: int = 64, threshold: float = 0.01, decay: float = 0.8,
+                 update_fraction: float = 1.0):
         super().__init__()
         if not bound > 0:
             raise ValueError(f"bound must be > 0, got {bound}")
@@ -55,7 +60,10 @@ class OccupancyGrid(nn.Module):
             raise ValueError(f"threshold must be in [0, 1), got {threshold}")
         if not 0 <= decay <= 1:
             raise ValueError(f"decay must be in [0, 1], got {decay}")
+        if not 0 < update_fraction <= 1:
+            raise ValueError(f"update_fraction must be in (0, 1], got {update_fraction}")
         self.bound, self.resolution, self.threshold, self.decay = float(bound), int(resolution), threshold, decay
+        self.update_fraction = float(update_fraction)
         g = self.resolution
         self.register_buffer("density", torch.zeros(g, g, g))
         self.register_buffer("occupied", torch.ones(g, g, g, dtype=torch.bool))
@@ -91,16 +99,28 @@ class OccupancyGrid(nn.Module):
     @torch.no_grad()
     def update(self, density_fn: Callable[[torch.Tensor], torch.Tensor], generator: torch.Generator | None = None,
                chunk: int = 1 << 16) -> float:
-        """Re-estimate every cell from ``density_fn(points (N, 3)) -> sigma (N,)`` at one jittered point per cell;
-        returns the occupied fraction."""
+        """Re-estimate cells from ``density_fn(points (N, 3)) -> sigma (N,)`` at one jittered point per cell (all of
+        them, or the random share and the occupied ones, see the class); returns the occupied fraction."""
         centres = self.cell_centres().reshape(-1, 3)
+        n_cells = centres.shape[0]
+        cells = None
+        if self.update_fraction < 1 and int(self.updates) >= round(1 / self.update_fraction):
+            drawn = torch.randint(n_cells, (int(self.update_fraction * n_cells),), generator=generator,
+                                  device=generator.device if generator is not None else centres.device)
+            cells = torch.unique(torch.cat([drawn.to(centres.device), torch.nonzero(self.occupied.reshape(-1))[:, 0]]))
+            centres = centres[cells]
         jitter = (uniform_like(tuple(centres.shape), centres, generator) - 0.5) * self.cell_size
         points = centres + jitter
         sigma = torch.cat([density_fn(points[i:i + chunk]).float().reshape(-1) for i in range(0, len(points), chunk)])
         if sigma.shape[0] != points.shape[0]:
             raise ValueError(f"density_fn returned {sigma.shape[0]} values for {points.shape[0]} points")
-        sigma = torch.nan_to_num(sigma, nan=0.0).clamp(min=0.0).reshape(self.density.shape)
-        self.density.copy_(torch.maximum(self.density * self.decay, sigma))
+        sigma = torch.nan_to_num(sigma, nan=0.0).clamp(min=0.0)
+        decayed = self.density.reshape(-1) * self.decay
+        if cells is None:
+            decayed = torch.maximum(decayed, sigma)
+        else:
+            decayed[cells] = torch.maximum(decayed[cells], sigma)
+        self.density.copy_(decayed.reshape(self.density.shape))
         opacity = 1.0 - torch.exp(-self.density * self.cell_size)
         level = min(self.threshold, float(opacity.mean()))
         occupied = opacity > level
@@ -135,15 +155,22 @@ def occupancy_samples(rays_o: torch.Tensor, rays_d: torch.Tensor, near, far, gri
     return t, delta, keep
 
 
+# Grid updates query the field's ``density`` (trunk and density head only) when it has one: the same sigma for
+# about 60 % of a full forward (bench/levers.py switches it off).
+DENSITY_ONLY = True
+
+
 def grid_density_fn(field, uses_time: bool, generator: torch.Generator | None = None
                     ) -> Callable[[torch.Tensor], torch.Tensor]:
     """sigma(x) of a field for :meth:`OccupancyGrid.update`. Density does not depend on the view direction (any unit
     vector will do); for dynamic fields each point gets a random time, so over updates the grid covers every time."""
     def density(x: torch.Tensor) -> torch.Tensor:
+        t = uniform_like((x.shape[0], 1), x, generator) if uses_time else None
+        if DENSITY_ONLY and hasattr(field, "density"):
+            return call_padded(lambda x_, d_, t_: (None, field.density(x_, t_)), x, None, t)[1]
         d = torch.zeros_like(x)
         d[:, 2] = -1.0
-        t = uniform_like((x.shape[0], 1), x, generator) if uses_time else None
-        return field(x, d if field.uses_directions else None, t)[1]
+        return call_padded(field, x, d if field.uses_directions else None, t)[1]
     return density
 
 

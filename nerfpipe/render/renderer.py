@@ -7,9 +7,11 @@ import torch
 
 from ..checks import check_tensor
 from ..runtime import autocast
+from .batching import call_padded
 from .occupancy import OccupancyGrid, occupancy_samples
 from .point_sampling import hierarchical_samples, stratified_samples
 from .volume import volume_render
+from ..profiling import phase
 
 
 class Field(Protocol):
@@ -46,18 +48,20 @@ def _pass(field, t_samples, rays_o, rays_d, viewdirs, times, precision, white_ba
 def _grid_pass(field, grid: OccupancyGrid, rays_o, rays_d, viewdirs, times, near, far, n_samples, perturb,
                generator, precision, white_background, return_samples):
     """One pass over the occupied samples only: the field sees (M, 3) points, M = number of kept samples."""
-    t, delta, keep = occupancy_samples(rays_o, rays_d, near, far, grid, n_samples, perturb=perturb,
-                                       generator=generator)
-    n_rays = t.shape[0]
-    points = rays_o[:, None, :] + t[..., None] * rays_d[:, None, :]
-    x = points[keep]
-    d = viewdirs[:, None, :].expand(n_rays, n_samples, 3)[keep] if field.uses_directions else None
-    tt = times[:, None, :].expand(n_rays, n_samples, 1)[keep] if field.uses_time else None
+    with phase("occupancy_samples"):
+        t, delta, keep = occupancy_samples(rays_o, rays_d, near, far, grid, n_samples, perturb=perturb,
+                                           generator=generator)
+        n_rays = t.shape[0]
+        points = rays_o[:, None, :] + t[..., None] * rays_d[:, None, :]
+        x = points[keep]
+        d = viewdirs[:, None, :].expand(n_rays, n_samples, 3)[keep] if field.uses_directions else None
+        tt = times[:, None, :].expand(n_rays, n_samples, 1)[keep] if field.uses_time else None
     with autocast(rays_o.device, precision):
-        rgb_kept, sigma_kept = field(x, d, tt)      # called even when M == 0, so the loss stays in the graph
-    sigma = torch.zeros_like(t).masked_scatter(keep, sigma_kept.float())
-    rgb = torch.zeros_like(points).masked_scatter(keep[..., None].expand_as(points), rgb_kept.float())
-    out = volume_render(sigma, rgb, t, rays_d, white_background=white_background, deltas=delta)
+        rgb_kept, sigma_kept = call_padded(field, x, d, tt)   # also for M == 0: the loss stays in the graph
+    with phase("composite"):
+        sigma = torch.zeros_like(t).masked_scatter(keep, sigma_kept.float())
+        rgb = torch.zeros_like(points).masked_scatter(keep[..., None].expand_as(points), rgb_kept.float())
+        out = volume_render(sigma, rgb, t, rays_d, white_background=white_background, deltas=delta)
     out["samples_per_ray"] = keep.sum(dim=-1)
     if return_samples:
         out.update(t=t, points=points, sigma=sigma, sample_rgb=rgb, keep=keep)

@@ -1,0 +1,101 @@
+"""Speed levers of the training step, each measured against the same baseline in one run on this machine: ms per
+step, rays per second, and test PSNR after the same number of steps (numerics may move; 0.3 dB is the bar).
+Every (model, lever) trains in a fresh process, so no lever inherits another's compiled kernels; "before" also
+gets oneDNN's default kernel cache (1024), as the code before the levers had.
+
+Levers (see LEVERS): padded network batches (nerfpipe.render.batching), in-place ReLU (nerfpipe.mlp), grid
+updates through the density head only (nerfpipe.render.occupancy), and the options tried and not kept: the grid
+re-estimating 1/4 of its cells per update, updating every 32 steps, 4096 rays per step for a quarter of the steps
+(learning rate x sqrt(4)), one thread. Asserts nothing.
+
+    python -m bench.levers [--models nerf5d tnerf dnerf] [--steps 1000] [--levers before "+pad" ...]
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import torch
+
+from bench.profile_step import setup
+from nerfpipe.config import load_params
+from nerfpipe.data.from_config import load_split
+from nerfpipe.evaluate import evaluate_run
+from nerfpipe import mlp
+from nerfpipe.render import batching, occupancy
+from nerfpipe.runtime import configure_runtime, pick_device
+from nerfpipe.train import train_nerf
+
+# name: (padded batches, in-place ReLU, density-only grid updates, grid update fraction, grid_update_every x,
+#        batch multiplier, threads); cumulative from "before" (the code without these levers) to "now".
+LEVERS = {
+    "before": (False, False, False, 1.0, 1, 1, None),
+    "+pad": (True, False, False, 1.0, 1, 1, None),
+    "+pad+relu_": (True, True, False, 1.0, 1, 1, None),
+    "now (+density-only updates)": (True, True, True, 1.0, 1, 1, None),
+    "now, grid fraction 1/4": (True, True, True, 0.25, 1, 1, None),
+    "now, grid every 32 steps": (True, True, True, 1.0, 2, 1, None),
+    "now, 4096 rays, 1/4 steps": (True, True, True, 1.0, 1, 4, None),
+    "now, 1 thread": (True, True, True, 1.0, 1, 1, 1),
+}
+
+
+def run(params, name: str, lever: str, steps: int) -> dict:
+    pad, inplace, density_only, fraction, every_mult, batch_mult, threads = LEVERS[lever]
+    configure_runtime(threads)
+    batching.ENABLED, mlp.INPLACE_RELU, occupancy.DENSITY_ONLY = pad, inplace, density_only
+    member, scene = setup(params, name)
+    field = dataclasses.replace(member.field, grid_update_fraction=fraction)
+    train_cfg = dataclasses.replace(
+        member.train, steps=steps // batch_mult, batch_rays=member.train.batch_rays * batch_mult,
+        lr=member.train.lr * batch_mult ** 0.5, lr_final=member.train.lr_final * batch_mult ** 0.5,
+        eval_every=10 ** 9, checkpoint_every=10 ** 9, grid_update_every=member.train.grid_update_every * every_mult)
+    device = pick_device()
+    train = load_split(member.data, scene, "train", dynamic=field.dynamic)
+    val = load_split(member.data, scene, "val", dynamic=field.dynamic, max_frames=1)
+    test_cfg = dataclasses.replace(member.data, test_split=params["data"]["dynamic" if field.dynamic else "static"]["test_split"])
+    test = load_split(test_cfg, scene, "test", dynamic=field.dynamic)
+    out = Path(tempfile.mkdtemp(prefix="lever_"))
+    summary = train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False)
+    res, _ = evaluate_run(out, test, device, precision=train_cfg.precision, chunk=8192)
+    return {"model": name, "lever": lever, "steps": train_cfg.steps, "batch_rays": train_cfg.batch_rays,
+            "ms_per_step": summary.ms_per_step, "rays_per_second": train_cfg.batch_rays / summary.ms_per_step * 1e3,
+            "train_seconds": summary.train_seconds, "psnr": res["psnr"], "ssim": res["ssim"],
+            "psnr_moving": res.get("psnr_moving")}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--models", nargs="+", default=["nerf5d", "tnerf"])
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--levers", nargs="+", default=list(LEVERS), choices=list(LEVERS))
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--one", nargs=2, metavar=("MODEL", "LEVER"), help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one:
+        print(json.dumps(run(load_params(), args.one[0], args.one[1], args.steps)))
+        return
+    rows = []
+    print(f"{'model':<7} {'lever':<30} {'steps':>5} {'rays':>5} {'ms/step':>8} {'rays/s':>8} {'train s':>8} {'PSNR':>6}",
+          flush=True)
+    for name in args.models:
+        for lever in args.levers:
+            env = dict(os.environ, **({"ONEDNN_PRIMITIVE_CACHE_CAPACITY": "1024"} if lever == "before" else {}))
+            out = subprocess.run([sys.executable, "-m", "bench.levers", "--one", name, lever, "--steps",
+                                  str(args.steps)], env=env, check=True, capture_output=True, text=True).stdout
+            r = json.loads(out.strip().splitlines()[-1])
+            rows.append(r)
+            print(f"{name:<7} {lever:<30} {r['steps']:>5} {r['batch_rays']:>5} {r['ms_per_step']:>8.1f} "
+                  f"{r['rays_per_second']:>8.0f} {r['train_seconds']:>8.1f} {r['psnr']:>6.2f}", flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,127 @@
+"""Configs of the report's guided fine-tuning (Secs. 5-6): the weight maps (``weightmaps.mse``,
+``weightmaps.delta``), the fine-tuning runs per pixel sampler (``finetune.uniform|mse|delta``) and their
+evaluation (``eval_finetune``)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from nerfpipe.config.core import ConfigError, Precision, spec
+
+ThresholdMethod = Literal["otsu", "quantile", "absolute"]
+GUIDED_SAMPLERS = ("mse", "delta")
+FINETUNE_SAMPLERS = ("uniform", *GUIDED_SAMPLERS)
+
+
+@dataclass(frozen=True)
+class MSEMapConfig:
+    """Sec. 5: render the pretrained ``model`` on every training frame, MSE per ``patch`` x ``patch`` block,
+    weight = block MSE ** ``exponent`` (the report: 10 and 0.4)."""
+    model: str = "dnerf"
+    patch: int = spec(10, lo=1, hi=4096)
+    exponent: float = spec(0.4, lo=0.0, hi=100.0)
+    precision: Precision = "bf16"
+    chunk: int = spec(8192, lo=64, hi=1 << 22)
+
+
+@dataclass(frozen=True)
+class ThresholdConfig:
+    """How the delta map becomes a moving-region mask: Otsu's threshold (``value`` unused), the ``value``
+    quantile of the map (0 < value < 1), or the ``value`` itself (>= 0)."""
+    method: ThresholdMethod = "otsu"
+    value: float = 0.0
+
+    def validate(self, path: str) -> None:
+        if self.method == "quantile" and not 0 < self.value < 1:
+            raise ConfigError(f"{path}.value: got {self.value!r}, a quantile must lie in (0, 1)")
+        if self.method == "absolute" and self.value < 0:
+            raise ConfigError(f"{path}.value: got {self.value!r}, an absolute threshold must be >= 0")
+
+
+@dataclass(frozen=True)
+class DeltaMapConfig:
+    """Sec. 6: sum of |dx|_1 of the pretrained D-NeRF ``model``'s deformation over ``n_samples`` equally spaced
+    points of each training ray, thresholded into the moving-region mask."""
+    model: str = "dnerf"
+    n_samples: int = spec(64, lo=1, hi=4096)
+    threshold: ThresholdConfig = spec(default_factory=ThresholdConfig)
+    chunk: int = spec(4096, lo=64, hi=1 << 22)
+
+
+@dataclass(frozen=True)
+class FinetuneTrainConfig:
+    """Shared by every fine-tuning run, so the comparison is fair: rays per step, learning rate (decaying from ``lr``
+    at the pretrained step to ``lr_final`` at the last evaluation), precision and the grid updates."""
+    batch_rays: int = spec(1024, lo=1, hi=1 << 20)
+    lr: float = spec(4e-4, lo=0.0, lo_open=True, hi=1.0)
+    lr_final: float = spec(1e-4, lo=0.0, lo_open=True, hi=1.0)
+    precision: Precision = "bf16"
+    log_every: int = spec(25, lo=1)
+    checkpoint_every: int = spec(250, lo=1)
+    chunk: int = spec(8192, lo=64, hi=1 << 22)
+    grid_update_every: int = spec(16, lo=1)
+
+
+@dataclass(frozen=True)
+class FinetuneEvalConfig:
+    """The evaluations at ``finetune.eval_at``: all test frames (or the first ``max_views``)."""
+    precision: Precision = "bf16"
+    chunk: int = spec(8192, lo=64, hi=1 << 22)
+    max_views: int = spec(0, lo=0)
+
+
+@dataclass(frozen=True)
+class UniformRunsConfig:
+    models: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class MSERunsConfig:
+    """``uniform_fraction``: that share of every batch drawn uniformly (instant-ngp: 1/2; the report: 0).
+    ``refresh_every``: rebuild the map from the current model every that many steps (0: the report's one map)."""
+    models: tuple[str, ...] = ()
+    uniform_fraction: float = spec(0.0, lo=0.0, hi=1.0)
+    refresh_every: int = spec(0, lo=0)
+
+
+@dataclass(frozen=True)
+class DeltaRunsConfig:
+    """``mix``: the share of every (guided part of a) batch drawn inside the mask (the report: 0.5)."""
+    models: tuple[str, ...] = ()
+    mix: float = spec(0.5, lo=0.0, hi=1.0)
+    uniform_fraction: float = spec(0.0, lo=0.0, hi=1.0)
+
+
+SAMPLER_RUNS = {"uniform": UniformRunsConfig, "mse": MSERunsConfig, "delta": DeltaRunsConfig}
+SAMPLER_KNOBS = {"uniform": (), "mse": ("uniform_fraction", "refresh_every"), "delta": ("mix", "uniform_fraction")}
+
+
+def check_eval_at(eval_at: tuple[float, ...], key_path: str) -> None:
+    """Multiples of the pretraining steps: after the pretrained step (> 1) and strictly increasing."""
+    if not eval_at:
+        raise ConfigError(f"{key_path}: empty; give at least one multiple of pretrain.train.steps")
+    if eval_at[0] <= 1.0:
+        raise ConfigError(f"{key_path}: {list(eval_at)}: every entry must exceed 1.0 (evaluations come after the "
+                          f"pretrained step)")
+    if any(b <= a for a, b in zip(eval_at, eval_at[1:])):
+        raise ConfigError(f"{key_path}: {list(eval_at)} is not strictly increasing")
+
+
+def eval_steps(eval_at: tuple[float, ...], pretrain_steps: int, key_path: str = "finetune.eval_at") -> tuple[int, ...]:
+    """The absolute steps of the evaluations; distinct integers after the pretrained step."""
+    check_eval_at(eval_at, key_path)
+    steps = tuple(int(round(m * pretrain_steps)) for m in eval_at)
+    if steps[0] <= pretrain_steps or any(b <= a for a, b in zip(steps, steps[1:])):
+        raise ConfigError(f"{key_path}: {list(eval_at)} x pretrain.train.steps {pretrain_steps} gives steps "
+                          f"{list(steps)}; they must be distinct and after step {pretrain_steps}")
+    return steps
+
+
+@dataclass(frozen=True)
+class EvalFinetuneConfig:
+    """``eval_finetune``: the perceptual metrics scored on the saved renders of every evaluation step (so dropping
+    one reruns only this stage), the test frame of the figures, and the side of the square around the moving part
+    (figures and ``*_moving`` metrics; centred on the frame where the scene has no motion masks)."""
+    frame: int = spec(0, lo=0)
+    crop: int = spec(48, lo=8, hi=4096)
+    perceptual: tuple[Literal["msssim", "vif", "detail"], ...] = ()

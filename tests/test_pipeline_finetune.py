@@ -1,0 +1,63 @@
+"""End to end: pretrain -> weight maps -> fine-tuning with each pixel sampler -> the comparison table, with tiny
+params through the repo's own dvc.yaml in a git repo; then the user's workflow: edit a sampler knob, `dvc status`
+names only that sampler's runs and what reads them, `dvc repro`, and `dvc metrics diff` shows only their files."""
+import json
+
+import imageio.v3 as iio
+import numpy as np
+import pandas as pd
+import pytest
+
+from tests.pipeline_utils import copy_repo, dvc, edit_params, git_commit, ran_stages, stale_stages, tiny_params
+
+pytestmark = pytest.mark.slow
+
+
+def test_finetune_chain_and_sampler_knob_workflow(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    edit_params(repo, lambda p: tiny_params(p, seeds=[0, 1]))
+    first = dvc(repo, "repro", "eval_finetune")
+    stages = set(ran_stages(first.stdout))
+    assert {"weightmap_mse@0", "weightmap_mse@1", "weightmap_delta@0", "weightmap_delta@1", "finetune_uniform@dnerf-0",
+            "finetune_uniform@tnerf-1", "finetune_mse@dnerf-1", "finetune_delta@tnerf-0", "eval_finetune"} <= stages
+
+    runs = {(m, s, seed) for m, s in (("dnerf", "uniform"), ("tnerf", "uniform"), ("dnerf", "mse"), ("tnerf", "delta"))
+            for seed in (0, 1)}
+    for model, sampler, seed in runs:
+        m = json.loads((repo / f"metrics/finetune/{model}-{sampler}-{seed}.json").read_text())
+        assert m["start_step"] == 6 and m["step"] == 12 and set(m["steps"]) == {"9", "12"}
+        for step in m["steps"].values():
+            assert {"psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static", "train_seconds",
+                    "sampler_seconds"} <= set(step)
+        assert m["psnr"] == m["steps"]["12"]["psnr"]
+    # the table: mean and sample std over the two seeds, and each guided run minus its uniform twin
+    table = pd.read_csv(repo / "reports/tables/finetune.csv")
+    assert len(table) == 4 * 2 and (table["seeds"] == 2).all()
+    load = lambda m, s, seed: json.loads((repo / f"metrics/finetune/{m}-{s}-{seed}.json").read_text())["steps"]["12"]
+    row = table[(table["model"] == "dnerf") & (table["sampler"] == "mse") & (table["step"] == 12)].iloc[0]
+    a, b = load("dnerf", "mse", 0)["psnr"], load("dnerf", "mse", 1)["psnr"]
+    assert row["psnr"] == pytest.approx((a + b) / 2, abs=1e-4)
+    assert row["psnr_std"] == pytest.approx(abs(a - b) / 2 ** 0.5, abs=1e-4)
+    diffs = [load("dnerf", "mse", s)["psnr"] - load("dnerf", "uniform", s)["psnr"] for s in (0, 1)]
+    assert row["psnr_vs_uniform"] == pytest.approx(np.mean(diffs), abs=1e-4)
+    # the delta mask is scored against the ground-truth motion masks of the procedural scene
+    delta = json.loads((repo / "metrics/weightmaps/delta-0.json").read_text())
+    assert {"iou", "precision", "recall", "threshold", "mask_fraction"} <= set(delta)
+    for fig in ("weightmaps/mse-0.png", "weightmaps/delta-1.png", "finetune/curves.png", "finetune/dnerf_frames.png",
+                "finetune/tnerf_crops.png"):
+        img = iio.imread(repo / "reports/figures" / fig)
+        assert img.ndim == 3 and min(img.shape[:2]) > 150 and img[..., :3].std() > 5, fig
+
+    git_commit(repo, "tiny run")
+    edit_params(repo, lambda p: p["weightmaps"]["mse"].update(exponent=1.0))
+    mse_stages = {"weightmap_mse@0", "weightmap_mse@1", "finetune_mse@dnerf-0", "finetune_mse@dnerf-1"}
+    assert stale_stages(repo, "eval_finetune") == mse_stages      # what reads the knob (the rest follows their outputs)
+    rerun = dvc(repo, "repro", "eval_finetune")
+    assert set(ran_stages(rerun.stdout)) == mse_stages | {"eval_finetune"}
+    diff = json.loads(dvc(repo, "metrics", "diff", "--json").stdout)
+    changed = {path for path, values in diff.items() if values}
+    assert changed == {f"metrics/{kind}/dnerf-mse-{seed}.json" for kind in ("finetune", "finetune_perceptual")
+                       for seed in (0, 1)}, changed
+
+    edit_params(repo, lambda p: p["finetune"]["delta"].update(mix=0.8))
+    assert stale_stages(repo, "eval_finetune") == {"finetune_delta@tnerf-0", "finetune_delta@tnerf-1"}
