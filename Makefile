@@ -9,7 +9,9 @@ STAMP := $(VENV)/.nerfpipe-installed
 export DVC_NO_ANALYTICS := 1
 export PYTHONUNBUFFERED := 1
 
-.PHONY: setup repro test bench clean-venv
+.PHONY: setup repro test bench sweep clean-venv
+NAME ?= delta_mix
+JOBS ?= 1
 
 setup: $(STAMP)
 
@@ -30,6 +32,10 @@ test: setup
 
 bench: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m bench.run_all
+
+# a named sweep of sweeps.yaml as queued DVC experiments; its table lands in reports/tables/sweep_$(NAME).csv
+sweep: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m nerfpipe.sweeps $(NAME) --jobs $(JOBS)
 
 clean-venv:
 	rm -rf $(VENV)

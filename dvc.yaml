@@ -5,6 +5,39 @@
 # Metrics (metrics/), tables (reports/tables/) and figures (reports/figures/) are git-tracked (cache: false).
 
 stages:
+  # every stage depends on data/params.ok: a mistake anywhere in params.yaml stops `dvc repro` before any training
+  check_params:
+    cmd: python -m stages.check_params
+    params:
+      - data
+      - ablate2d
+      - train_static
+      - eval_static
+      - pretrain
+      - eval_pretrain
+      - weightmaps
+      - finetune
+      - eval_finetune
+      - stability
+      - capacity
+      - report
+    deps:
+      - stages/check_params.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/finetune.py
+      - nerfpipe/config/fit2d.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/pipeline.py
+      - nerfpipe/config/report.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/errors.py
+      - nerfpipe/runtime.py
+    outs:
+      - data/params.ok
+
   # ------------------------------------------------------------------ report Sec. 2: 2D PE ablation (Table 1)
   prepare_image:
     cmd: python -m stages.prepare_image
@@ -22,6 +55,7 @@ stages:
       - nerfpipe/images.py
       - nerfpipe/runtime.py
       - nerfpipe/utils.py
+      - data/params.ok
     outs:
       - data/image
 
@@ -53,6 +87,7 @@ stages:
       - nerfpipe/tracking.py
       - nerfpipe/utils.py
       - data/image
+      - data/params.ok
     outs:
       - runs/ablate2d/${item.config}-${item.seed}
       - logs/ablate2d/${item.config}-${item.seed}
@@ -79,6 +114,7 @@ stages:
       - nerfpipe/utils.py
       - data/image
       - runs/ablate2d
+      - data/params.ok
     metrics:
       - metrics/ablate2d:
           cache: false
@@ -116,6 +152,7 @@ stages:
       - nerfpipe/scenes/textures.py
       - nerfpipe/scenes/writer.py
       - nerfpipe/utils.py
+      - data/params.ok
     outs:
       - data/scenes/static
 
@@ -143,6 +180,7 @@ stages:
       - nerfpipe/scenes/textures.py
       - nerfpipe/scenes/writer.py
       - nerfpipe/utils.py
+      - data/params.ok
     outs:
       - data/scenes/dynamic
 
@@ -166,8 +204,163 @@ stages:
       - nerfpipe/scenes/figure.py
       - data/scenes/static
       - data/scenes/dynamic
+      - data/params.ok
     plots:
       - reports/figures/scenes.png:
+          cache: false
+
+  # ------------------------------------------------------------------ right-sizing: no bigger a model than a scene needs
+  capacity_static:
+    matrix:
+      candidate: ${capacity.static.candidates}
+    cmd: python -m stages.capacity --group static --candidate ${item.candidate}
+    params:
+      - capacity.steps
+      - capacity.seed
+      - capacity.static.member
+      - capacity.static.candidates.${item.candidate}
+      - train_static.train
+      - train_static.defaults
+      - train_static.variants.${capacity.static.member}
+      - data.static.resolution
+      - data.static.white_background
+      - data.static.test_split
+    deps:
+      - stages/capacity.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/evaluate.py
+      - nerfpipe/fields
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - data/scenes/static
+      - data/params.ok
+    metrics:
+      - metrics/capacity/static-${item.candidate}.json:
+          cache: false
+
+  capacity_dynamic:
+    matrix:
+      candidate: ${capacity.dynamic.candidates}
+    cmd: python -m stages.capacity --group dynamic --candidate ${item.candidate}
+    params:
+      - capacity.steps
+      - capacity.seed
+      - capacity.dynamic.member
+      - capacity.dynamic.candidates.${item.candidate}
+      - pretrain.train
+      - pretrain.defaults
+      - pretrain.models.${capacity.dynamic.member}
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+      - data.dynamic.test_split
+    deps:
+      - stages/capacity.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
+      - nerfpipe/checkpoints.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/from_config.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/evaluate.py
+      - nerfpipe/fields
+      - nerfpipe/metrics.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/pixel_sampler.py
+      - nerfpipe/profiling.py
+      - nerfpipe/provenance.py
+      - nerfpipe/render
+      - nerfpipe/runs.py
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/train.py
+      - nerfpipe/utils.py
+      - data/scenes/dynamic
+      - data/params.ok
+    metrics:
+      - metrics/capacity/dynamic-${item.candidate}.json:
+          cache: false
+
+  # writes runs/capacity/members/<stage>/<member>.json for every training member: the choice for `model: auto`
+  # members, a constant marker for the others (so a new choice retrains only the auto members)
+  capacity_choice:
+    cmd: python -m stages.capacity_choice
+    params:
+      - capacity.tolerance_db
+      - capacity.static.candidates
+      - capacity.dynamic.candidates
+      - train_static.variants
+      - pretrain.models
+    deps:
+      - stages/capacity_choice.py
+      - nerfpipe/__init__.py
+      - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
+      - nerfpipe/capacity_figures.py
+      - nerfpipe/checks.py
+      - nerfpipe/cli.py
+      - nerfpipe/config/__init__.py
+      - nerfpipe/config/core.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/data/__init__.py
+      - nerfpipe/data/loader.py
+      - nerfpipe/encoding.py
+      - nerfpipe/errors.py
+      - nerfpipe/fields
+      - nerfpipe/figures.py
+      - nerfpipe/images.py
+      - nerfpipe/mlp.py
+      - nerfpipe/model.py
+      - nerfpipe/profiling.py
+      - nerfpipe/render
+      - nerfpipe/runtime.py
+      - nerfpipe/tracking.py
+      - nerfpipe/utils.py
+      - metrics/capacity
+      - data/params.ok
+    outs:
+      - runs/capacity
+    plots:
+      - reports/tables/capacity.csv:
+          cache: false
+          template: scatter
+          x: train_seconds
+          y: psnr
+      - reports/figures/capacity:
           cache: false
 
   # ------------------------------------------------------------------ report Sec. 3: static NeRF
@@ -186,6 +379,7 @@ stages:
       - stages/train_static.py
       - nerfpipe/__init__.py
       - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
       - nerfpipe/checkpoints.py
       - nerfpipe/checks.py
       - nerfpipe/cli.py
@@ -212,6 +406,8 @@ stages:
       - nerfpipe/train.py
       - nerfpipe/utils.py
       - data/scenes/static
+      - runs/capacity/members/train_static/${item.variant}.json
+      - data/params.ok
     outs:
       - runs/train_static/${item.variant}-${item.seed}
       - logs/train_static/${item.variant}-${item.seed}
@@ -258,6 +454,7 @@ stages:
       - data/scenes/static
       - runs/train_static
       - logs/train_static
+      - data/params.ok
     metrics:
       - metrics/static:
           cache: false
@@ -286,6 +483,7 @@ stages:
       - stages/pretrain.py
       - nerfpipe/__init__.py
       - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
       - nerfpipe/checkpoints.py
       - nerfpipe/checks.py
       - nerfpipe/cli.py
@@ -312,6 +510,8 @@ stages:
       - nerfpipe/train.py
       - nerfpipe/utils.py
       - data/scenes/dynamic
+      - runs/capacity/members/pretrain/${item.model}.json
+      - data/params.ok
     outs:
       - runs/pretrain/${item.model}-${item.seed}
       - logs/pretrain/${item.model}-${item.seed}
@@ -358,6 +558,7 @@ stages:
       - data/scenes/dynamic
       - runs/pretrain
       - logs/pretrain
+      - data/params.ok
     metrics:
       - metrics/pretrain:
           cache: false
@@ -410,6 +611,7 @@ stages:
         - nerfpipe/weightmaps.py
         - data/scenes/dynamic
         - runs/pretrain/${weightmaps.mse.model}-${item}
+        - data/params.ok
       outs:
         - runs/weightmaps/mse-${item}
       plots:
@@ -455,6 +657,7 @@ stages:
         - nerfpipe/weightmaps.py
         - data/scenes/dynamic
         - runs/pretrain/${weightmaps.delta.model}-${item}
+        - data/params.ok
       outs:
         - runs/weightmaps/delta-${item}
       metrics:
@@ -481,6 +684,7 @@ stages:
       - stages/finetune.py
       - nerfpipe/__init__.py
       - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
       - nerfpipe/checkpoints.py
       - nerfpipe/checks.py
       - nerfpipe/cli.py
@@ -513,6 +717,7 @@ stages:
       - nerfpipe/weightmaps.py
       - data/scenes/dynamic
       - runs/pretrain/${item.model}-${item.seed}
+      - data/params.ok
     outs:
       - runs/finetune/${item.model}-uniform-${item.seed}
       - logs/finetune/${item.model}-uniform-${item.seed}
@@ -543,6 +748,7 @@ stages:
       - stages/finetune.py
       - nerfpipe/__init__.py
       - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
       - nerfpipe/checkpoints.py
       - nerfpipe/checks.py
       - nerfpipe/cli.py
@@ -576,6 +782,7 @@ stages:
       - data/scenes/dynamic
       - runs/pretrain/${item.model}-${item.seed}
       - runs/weightmaps/mse-${item.seed}
+      - data/params.ok
     outs:
       - runs/finetune/${item.model}-mse-${item.seed}
       - logs/finetune/${item.model}-mse-${item.seed}
@@ -602,6 +809,7 @@ stages:
       - stages/finetune.py
       - nerfpipe/__init__.py
       - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
       - nerfpipe/checkpoints.py
       - nerfpipe/checks.py
       - nerfpipe/cli.py
@@ -635,6 +843,7 @@ stages:
       - data/scenes/dynamic
       - runs/pretrain/${item.model}-${item.seed}
       - runs/weightmaps/delta-${item.seed}
+      - data/params.ok
     outs:
       - runs/finetune/${item.model}-delta-${item.seed}
       - logs/finetune/${item.model}-delta-${item.seed}
@@ -688,6 +897,7 @@ stages:
       - data/scenes/dynamic
       - metrics/finetune
       - runs/finetune
+      - data/params.ok
     metrics:
       - metrics/finetune_perceptual:
           cache: false
@@ -720,6 +930,7 @@ stages:
       - stages/stability.py
       - nerfpipe/__init__.py
       - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
       - nerfpipe/checkpoints.py
       - nerfpipe/checks.py
       - nerfpipe/cli.py
@@ -746,6 +957,7 @@ stages:
       - nerfpipe/train.py
       - nerfpipe/utils.py
       - data/scenes/static
+      - data/params.ok
     metrics:
       - metrics/stability/${item.member}-x${item.lr_scale}.json:
           cache: false
@@ -769,6 +981,7 @@ stages:
       - stages/stability.py
       - nerfpipe/__init__.py
       - nerfpipe/cameras.py
+      - nerfpipe/capacity.py
       - nerfpipe/checkpoints.py
       - nerfpipe/checks.py
       - nerfpipe/cli.py
@@ -795,6 +1008,7 @@ stages:
       - nerfpipe/train.py
       - nerfpipe/utils.py
       - data/scenes/dynamic
+      - data/params.ok
     metrics:
       - metrics/stability/${item.member}-x${item.lr_scale}.json:
           cache: false
@@ -802,39 +1016,58 @@ stages:
   # ------------------------------------------------------------------ the write-up
   report:
     cmd: python -m stages.report
+    params:
+      - report
     deps:
       - stages/report.py
       - nerfpipe/__init__.py
       - nerfpipe/cli.py
       - nerfpipe/config/__init__.py
       - nerfpipe/config/core.py
+      - nerfpipe/config/report.py
       - nerfpipe/errors.py
+      - nerfpipe/figures.py
+      - nerfpipe/images.py
       - nerfpipe/metrics.py
+      - nerfpipe/overview.py
+      - nerfpipe/reference.py
       - nerfpipe/report.py
       - nerfpipe/runtime.py
-      - reports/tables/ablation2d.csv
-      - reports/tables/static.csv
-      - reports/tables/pretrain.csv
-      - reports/tables/finetune.csv
+      - nerfpipe/tracking.py
+      - nerfpipe/utils.py
+      - nerfpipe/verdicts.py
+      - reports/tables
+      - metrics/ablate2d
+      - metrics/static
+      - metrics/pretrain
+      - metrics/finetune
+      - metrics/finetune_perceptual
       - metrics/weightmaps
+      - metrics/stability
+      - metrics/capacity
+      - runs/capacity
+      - logs/ablate2d
+      - logs/train_static
+      - logs/pretrain
       - data/image
       - data/scenes/static/scene_info.json
       - data/scenes/dynamic/scene_info.json
+      - data/params.ok
     outs:
       - reports/report.md:
           cache: false
+    plots:
+      - reports/figures/overview:
+          cache: false
 
-# Training curves (the logs are cached outputs of the training stages): `dvc plots show`.
+# Training curves: DVCLive logs (logs/<stage>/<run>/plots/metrics/{train,val}/<metric>.tsv), cached outputs of the
+# training stages, so the run-cache restores them too. `dvc plots show`, `dvc plots diff`.
 plots:
   - logs/ablate2d:
       x: step
-      y: psnr
   - logs/train_static:
       x: step
-      y: psnr
   - logs/pretrain:
       x: step
-      y: psnr
   - logs/finetune:
       x: step
-      y: psnr

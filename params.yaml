@@ -128,7 +128,7 @@ pretrain:
     grid_update_fraction: 1.0   # every cell every update: 1/4 cost 0.3-0.4 dB on the moving scene (bench/levers.py)
   models:
     tnerf: {field: tnerf, time_freqs: 6}
-    dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: []}
+    dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0}
 
 eval_pretrain:
   precision: bf16
@@ -149,6 +149,7 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
   delta:
     model: dnerf            # a pretrained D-NeRF: its deformation dx marks the moving region
     n_samples: 64           # equally spaced points per ray (over the scene box)
+    weighting: sum          # sum: the report's plain sum of |dx| along the ray; render: weighted by the render weights
     threshold: {method: otsu, value: 0.0}   # otsu | quantile (value in (0, 1)) | absolute (value >= 0)
     chunk: 4096
 
@@ -185,3 +186,33 @@ stability:                  # where methods fail: short runs with the learning r
   dynamic: [dnerf]                # members of pretrain.models
   collapse_opacity: 0.01    # mean held-out opacity below this: collapsed (renders the background only)
   stall_db: 1.0             # less than this above the background's PSNR: stalled
+
+capacity:                   # right-sizing: every candidate trains `steps` steps on its scene and is scored on the test
+                            # views; the choice is the one with the fewest parameters within tolerance_db of the best.
+                            # A training member `{model: auto}` trains that choice (runs/capacity/members/).
+  steps: 400
+  seed: 0
+  tolerance_db: 0.5
+  static:
+    member: nerf5d          # the member of train_static.variants whose keys the candidates override
+    candidates:
+      tiny:     {depth: 2, width: 64, xyz_freqs: 6}
+      small:    {depth: 3, width: 96}
+      default:  {}
+      wide:     {width: 192}
+      deep:     {depth: 6}
+      samples64: {n_coarse: 64, grid_resolution: 48}
+  dynamic:
+    member: tnerf           # a member of pretrain.models
+    candidates:
+      tiny:     {depth: 2, width: 64, xyz_freqs: 6}
+      small:    {depth: 3, width: 96}
+      default:  {}
+      wide:     {width: 192}
+      deep:     {depth: 6}
+      samples64: {n_coarse: 64, grid_resolution: 48}
+
+report:                     # presentation only: editing these reruns only the report stage
+  dpi: 110
+  figure_width: 9.0
+  psnr_levels: [15, 18, 20, 22]   # time-to-PSNR table (dB)

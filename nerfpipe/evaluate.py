@@ -12,10 +12,10 @@ import torch
 from . import metrics
 from .data import SceneData
 from .model import SUMMARY_FILE, load_model, render_views
-from .utils import read_json
+from .utils import peak_rss_mb, read_json
 
 # Copied from a run's summary into its metrics: cost and the state of its sampler at the end of training.
-SUMMARY_KEYS = ("train_seconds", "ms_per_step", "steps", "samples_per_ray", "peak_rss_mb", "grid_fallbacks",
+SUMMARY_KEYS = ("train_seconds", "ms_per_step", "steps", "samples_per_ray", "grid_fallbacks", "capacity_choice",
                 "final_val_opacity", "sampler_seconds")
 
 
@@ -65,5 +65,6 @@ def evaluate_run(run_dir: str | Path, test: SceneData, device: torch.device, *, 
     summary = read_json(Path(run_dir) / SUMMARY_FILE)
     result.update(field=model.cfg.field, point_sampler=model.cfg.point_sampler, params=model.parameter_count(),
                   render_seconds_per_view=render_seconds / len(idx), seed=summary["seed"],
-                  **{k: summary.get(k, math.nan) for k in SUMMARY_KEYS})
+                  train_peak_rss_mb=summary.get("peak_rss_mb", math.nan), eval_peak_rss_mb=peak_rss_mb(),
+                  **{k: summary.get(k, math.nan) for k in SUMMARY_KEYS if summary.get(k) != ""})
     return result, views

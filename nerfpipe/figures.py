@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .images import to_uint8  # noqa: E402
-from .tracking import read_log  # noqa: E402
+from .tracking import has_series, read_series  # noqa: E402
 
 DPI = 110
 
@@ -37,15 +37,14 @@ def plot_curves(log_dirs: dict[str, list[Path]], out: str | Path, title: str) ->
     fig, (ax_loss, ax_psnr) = plt.subplots(1, 2, figsize=(11, 4))
     for i, (name, dirs) in enumerate(log_dirs.items()):
         color = f"C{i}"
-        train = [read_log(Path(d) / "train.tsv") for d in dirs]
+        train = [read_series(d, "train") for d in dirs]
         steps, loss, band = _mean_band(train, "step", "loss")
         ax_loss.plot(steps, loss, color=color, lw=1, label=f"{name} ({len(dirs)} seeds)")
         ax_loss.fill_between(steps, band[0], band[1], color=color, alpha=0.2, lw=0)
         steps, psnr, _ = _mean_band(train, "step", "psnr")
         ax_psnr.plot(steps, psnr, color=color, lw=1, alpha=0.5, label=f"{name} (train rays)")
-        val_files = [Path(d) / "val.tsv" for d in dirs]
-        if all(f.is_file() for f in val_files):
-            steps, vpsnr, band = _mean_band([read_log(f) for f in val_files], "step", "psnr")
+        if all(has_series(d, "val") for d in dirs):
+            steps, vpsnr, band = _mean_band([read_series(d, "val") for d in dirs], "step", "psnr")
             ax_psnr.errorbar(steps, vpsnr, yerr=[vpsnr - band[0], band[1] - vpsnr], fmt="o-", color=color, ms=4,
                              capsize=2, label=f"{name} (held-out views)")
     ax_loss.set_yscale("log")
@@ -93,6 +92,22 @@ def plot_speed_accuracy(table: pd.DataFrame, out: str | Path, title: str, x: str
     ax.grid(alpha=0.3)
     ax.margins(x=0.25, y=0.15)
     fig.tight_layout()
+    save(fig, out)
+
+
+def plot_failures(worst: dict[str, tuple[float, str, np.ndarray, np.ndarray]], out: str | Path, title: str) -> None:
+    """Failure gallery: per method its worst test view (``{name: (psnr, label, render, ground truth)}``) beside the
+    ground truth, with the PSNR."""
+    fig, axes = plt.subplots(2, len(worst), figsize=(2.6 * len(worst), 5.4), squeeze=False)
+    for j, (name, (psnr, label, render, gt)) in enumerate(worst.items()):
+        axes[0, j].imshow(np.clip(render, 0, 1))
+        axes[0, j].set_title(f"{name}\n{label}: {psnr:.2f} dB", fontsize=8)
+        axes[1, j].imshow(np.clip(gt, 0, 1))
+        axes[1, j].set_title("ground truth", fontsize=8)
+    for ax in axes.flat:
+        ax.axis("off")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     save(fig, out)
 
 

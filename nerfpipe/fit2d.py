@@ -21,7 +21,7 @@ from .config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
 from .encoding import PAPER_BASE, PositionalEncoding
 from .mlp import MLP, count_parameters
 from .runtime import autocast, seed_everything
-from .tracking import StepLog
+from .tracking import RunLog
 from .utils import array_digest, fingerprint, progress_bar
 
 
@@ -68,7 +68,7 @@ def predict_image(model: nn.Module, height: int, width: int, device: torch.devic
 
 
 def fit_image(image: np.ndarray, model_cfg: Fit2DModelConfig, train_cfg: Fit2DTrainConfig, *, seed: int,
-              device: torch.device, log_path: str | Path | None = None, resume_dir: str | Path | None = None,
+              device: torch.device, log_dir: str | Path | None = None, resume_dir: str | Path | None = None,
               progress: bool = True) -> Fit2DResult:
     """Train an :class:`ImageField` on every pixel of ``image`` for ``train_cfg.epochs`` epochs of shuffled batches.
 
@@ -90,7 +90,7 @@ def fit_image(image: np.ndarray, model_cfg: Fit2DModelConfig, train_cfg: Fit2DTr
 
     start_epoch, train_seconds = 0, 0.0
     store = None
-    rows: list = []
+    log_files: dict[str, str] | None = None
     if resume_dir is not None:
         store = ResumeStore(resume_dir, fingerprint(asdict(model_cfg), asdict(train_cfg), seed, array_digest(image)))
         state = store.load()
@@ -100,9 +100,9 @@ def fit_image(image: np.ndarray, model_cfg: Fit2DModelConfig, train_cfg: Fit2DTr
             scheduler.load_state_dict(state["scheduler"])
             generator.set_state(state["generator"])
             torch.set_rng_state(state["torch_rng"])
-            start_epoch, train_seconds, rows = state["step"], state["seconds"], state["rows"]
+            start_epoch, train_seconds, log_files = state["step"], state["seconds"], state["log_files"]
             print(f"resuming from {store.latest} at epoch {start_epoch}")
-    log = StepLog(log_path, ["loss", "psnr", "lr"], rows) if log_path else None
+    log = RunLog(log_dir, restore=log_files) if log_dir else None
 
     step = start_epoch * steps_per_epoch
     bar = progress_bar(total_steps, "fit2d", enabled=progress, initial=step, unit="step")
@@ -129,14 +129,15 @@ def fit_image(image: np.ndarray, model_cfg: Fit2DModelConfig, train_cfg: Fit2DTr
             count += 1
             if log is not None and (step % train_cfg.log_every == 0 or step == total_steps):
                 mean = running / count
-                log.log(step, loss=mean, psnr=metrics.mse_to_psnr(mean), lr=scheduler.get_last_lr()[0])
+                log.log(step, "train", loss=mean, psnr=metrics.mse_to_psnr(mean), lr=scheduler.get_last_lr()[0],
+                        train_seconds=train_seconds)
                 running, count = 0.0, 0
             bar.update(1)
         if store is not None:
             store.save({"step": epoch + 1, "model": model.state_dict(), "optimizer": optimizer.state_dict(),
                         "scheduler": scheduler.state_dict(), "generator": generator.get_state(),
                         "torch_rng": torch.get_rng_state(), "seconds": train_seconds,
-                        "rows": log.rows if log is not None else []})
+                        "log_files": log.snapshot() if log is not None else None})
     bar.close()
 
     recon = predict_image(model, height, width, device)

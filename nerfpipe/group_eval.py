@@ -21,7 +21,8 @@ from .utils import write_json
 # Columns of the static / pretrain tables: mean (and _std over seeds) of the scores, mean of the costs.
 SCORE_KEYS = ("psnr", "ssim", "psnr_min_view", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static",
               *(f"{m}{part}" for m in metrics.PERCEPTUAL for part in ("", "_moving")))
-COST_KEYS = ("train_seconds", "ms_per_step", "samples_per_ray", "render_seconds_per_view", "peak_rss_mb",
+COST_KEYS = ("train_seconds", "ms_per_step", "samples_per_ray", "render_seconds_per_view", "train_peak_rss_mb",
+             "eval_peak_rss_mb",
              "grid_fallbacks", "final_val_opacity")
 FIRST_KEYS = ("field", "point_sampler", "params", "steps")
 
@@ -32,7 +33,7 @@ def evaluate_group(train_stage: str, group: str, names: tuple[str, ...], seeds: 
     ``reports/tables/<group>.csv`` (mean and std over seeds) and figures in ``reports/figures/<group>/``."""
     test = load_split(load_cfg, scene, "test", dynamic=dynamic, max_frames=ev.max_views or None)
     device = pick_device()
-    results, first_views = {}, {}
+    results, first_views, worst = {}, {}, {}
     for name in names:
         for seed in seeds:
             layout = RunLayout.of(train_stage, name, seed)
@@ -42,6 +43,9 @@ def evaluate_group(train_stage: str, group: str, names: tuple[str, ...], seeds: 
             write_json({"name": name, **res}, Path("metrics") / group / f"{layout.run}.json")
             if seed == seeds[0]:
                 first_views[name] = views["rgb"][0]
+            if name not in worst or res["psnr_min_view"] < worst[name][0]:
+                k = res["worst_view"]
+                worst[name] = (res["psnr_min_view"], f"seed {seed}, view {k}", views["rgb"][k], test.images[k])
             extra = "".join(f", {k} {res[k]:.2f}" for k in ("psnr_moving", "psnr_static") if k in res)
             print(f"{group}/{layout.run}: PSNR {res['psnr']:.3f} dB, SSIM {res['ssim']:.4f}{extra}")
     table = seed_table(results, SCORE_KEYS, COST_KEYS, FIRST_KEYS)
@@ -58,6 +62,7 @@ def evaluate_group(train_stage: str, group: str, names: tuple[str, ...], seeds: 
                        f"{title}: test view 0{frame}, seed {seeds[0]}",
                        mask=None if test.masks is None else test.masks[0])
     figures.plot_speed_accuracy(table, fig_dir / "speed_accuracy.png", f"{title}: train seconds vs test PSNR")
+    figures.plot_failures(worst, fig_dir / "failures.png", f"{title}: the worst test view of each method (over seeds)")
     if ev.gif_frames:
         h = w = ev.gif_resolution
         focal = test.focal * ev.gif_resolution / test.W

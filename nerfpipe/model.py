@@ -35,7 +35,8 @@ def field_kwargs(cfg: FieldConfig) -> dict:
     if cfg.field in ("tnerf", "dnerf"):
         kw["time_freqs"] = cfg.time_freqs
     if cfg.field == "dnerf":
-        kw.update(deform_depth=cfg.deform_depth, deform_width=cfg.deform_width, deform_skips=tuple(cfg.deform_skips))
+        kw.update(deform_depth=cfg.deform_depth, deform_width=cfg.deform_width, deform_skips=tuple(cfg.deform_skips),
+                  deform_l1=cfg.deform_l1 or 0.0)
     return kw
 
 
@@ -74,6 +75,12 @@ class NeRFModel:
         for m in self.networks():
             m.train(mode)
         return self
+
+    def penalty(self) -> torch.Tensor | None:
+        """The regularisation the fields ask for after a training forward (e.g. D-NeRF's ``deform_l1``), or None."""
+        terms = [getattr(m, "penalty", None) for m in self.networks()]
+        terms = [t for t in terms if t is not None]
+        return sum(terms) if terms else None
 
     def all_finite(self) -> bool:
         return all(bool(torch.isfinite(p).all()) for p in self.parameters())

@@ -29,7 +29,7 @@ class RunLayout:
         return Path("runs") / self.stage / self.run
 
     @property
-    def logs(self) -> Path:          # train.tsv, val.tsv (a DVC output, plotted by dvc plots)
+    def logs(self) -> Path:          # DVCLive logs (a DVC output, plotted by dvc plots)
         return Path("logs") / self.stage / self.run
 
     @property

@@ -1,7 +1,7 @@
 """NeRF trainer shared by the static (report Sec. 3), dynamic (Sec. 4) and fine-tuning (Secs. 5-6) stages.
 
 Batches of rays from a pixel sampler (per-ray time for dynamic scenes), coarse + optional fine network or the
-occupancy grid, Adam with exponential learning-rate decay, held-out PSNR every ``eval_every`` steps, TSV logs,
+occupancy grid, Adam with exponential learning-rate decay, held-out PSNR every ``eval_every`` steps, DVCLive logs,
 resume checkpoints (:mod:`nerfpipe.checkpoints`) and the trained model (:mod:`nerfpipe.model`) as its output.
 
 ``train_seconds`` is the wall time of the optimisation steps only: sampling, rendering, loss, backward, optimiser
@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from . import metrics, provenance
+from .capacity import chosen_field
 from .checkpoints import ResumeStore
 from .config.nerf import FieldConfig, NeRFTrainConfig
 from .config.scenes import SceneLoadConfig
@@ -29,7 +30,7 @@ from .model import MODEL_FILE, SUMMARY_FILE, NeRFModel, build_model, config_to_d
 from .pixel_sampler import OneFrameSampler, PixelSampler, RayBank
 from .runs import RunLayout
 from .runtime import autocast, pick_device, seed_everything
-from .tracking import StepLog
+from .tracking import RunLog
 from .utils import array_digest, fingerprint, peak_rss_mb, progress_bar, write_json
 from .profiling import phase
 
@@ -79,6 +80,7 @@ class TrainSummary:
     grid_fallbacks: int = 0       # occupancy grid updates that found no density anywhere and kept the grid full
     occupied_fraction: float = math.nan
     pixel_sampler: dict = field(default_factory=dict)
+    capacity_choice: str = ""     # the capacity candidate a `model: auto` member trained ("" otherwise)
 
 
 def queries_per_ray(out: dict, cfg: FieldConfig) -> float:
@@ -155,8 +157,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     store = ResumeStore(resume_dir, key) if resume_dir is not None else None
 
     step, seconds_before, samples_total, sampler_seconds = start_step, 0.0, 0.0, 0.0
-    train_rows: list = []
-    val_rows: list = []
+    log_files: dict[str, str] | None = None
     state = store.load() if store is not None else None
     if state is not None:
         model.load_state_dict(state["model"])
@@ -167,7 +168,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         torch.set_rng_state(state["torch_rng"])
         step, seconds_before = state["step"], state["train_seconds"]
         samples_total, sampler_seconds = state["samples_total"], state["sampler_seconds"]
-        train_rows, val_rows = state["train_rows"], state["val_rows"]
+        log_files = state["log_files"]
         sampler.restore(state["sampler"])
         for hook, hook_state in zip(hooks, state["hooks"]):
             hook.restore(hook_state)
@@ -185,13 +186,9 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
                     "generator": generator.get_state(), "render_generator": render_gen.get_state(),
                     "torch_rng": torch.get_rng_state(), "hooks": [h.state() for h in hooks],
                     "sampler": sampler.state(),
-                    "train_rows": log.rows if log is not None else [],
-                    "val_rows": val_log.rows if val_log is not None else []})
+                    "log_files": log.snapshot() if log is not None else None})
 
-    log = val_log = None
-    if log_dir is not None:
-        log = StepLog(Path(log_dir) / "train.tsv", ["loss", "psnr", "lr", "samples_per_ray"], train_rows)
-        val_log = StepLog(Path(log_dir) / "val.tsv", ["psnr", "ssim", "train_seconds"], val_rows)
+    log = RunLog(log_dir, restore=log_files) if log_dir is not None else None
     eval_idx = list(range(min(train_cfg.eval_views, len(val_data))))
 
     def evaluate(at_step: int, seconds: float, log_it: bool = True) -> tuple[float, float]:
@@ -200,8 +197,8 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         gt = val_data.images[eval_idx]
         psnr = float(np.mean([metrics.psnr(p, g) for p, g in zip(views["rgb"], gt)]))
         ssim = float(np.mean([metrics.ssim(p, g) for p, g in zip(views["rgb"], gt)]))
-        if val_log is not None and log_it:
-            val_log.log(at_step, psnr=psnr, ssim=ssim, train_seconds=seconds)
+        if log is not None and log_it:
+            log.log(at_step, "val", psnr=psnr, ssim=ssim, train_seconds=seconds)
         return psnr, float(views["acc"].mean())
 
     model.train()
@@ -230,6 +227,9 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         if out["fine"] is not None:
             last = out["fine"]
             loss = loss + torch.mean((last["rgb"] - target) ** 2)
+        penalty = model.penalty()
+        if penalty is not None:
+            loss = loss + penalty
         if not torch.isfinite(loss):
             raise FloatingPointError(
                 f"non-finite loss ({loss.item()}) at step {step + 1} of {field_cfg.field} with learning rate "
@@ -250,8 +250,8 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         count += 1
         if log is not None and (step % train_cfg.log_every == 0 or step == train_cfg.steps):
             mean = running / count
-            log.log(step, loss=float(loss.detach()), psnr=metrics.mse_to_psnr(mean), lr=scheduler.get_last_lr()[0],
-                    samples_per_ray=samples / count)
+            log.log(step, "train", loss=float(loss.detach()), psnr=metrics.mse_to_psnr(mean),
+                    lr=scheduler.get_last_lr()[0], samples_per_ray=samples / count, train_seconds=train_seconds)
             bar.set_postfix(psnr=f"{metrics.mse_to_psnr(mean):.2f}")
             running, count, samples = 0.0, 0, 0.0
         for hook in hooks:
@@ -289,15 +289,22 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     return summary
 
 
-def train_member(stage: str, name: str, seed: int, field: FieldConfig, train: NeRFTrainConfig,
+def train_member(stage: str, name: str, seed: int, field: FieldConfig | None, train: NeRFTrainConfig,
                  load_cfg: SceneLoadConfig, scene: str | Path, *, lr_param: str) -> TrainSummary:
     """A training stage's run ``<name>-<seed>``: load the scene, train into the run's layout, drop the resume
-    checkpoints once the outputs are written."""
+    checkpoints once the outputs are written. ``field`` None: the member is ``{model: auto}`` and trains the
+    capacity stage's choice (recorded in the summary as ``capacity_choice``)."""
     layout = RunLayout.of(stage, name, seed)
+    choice = ""
+    if field is None:
+        field, choice = chosen_field(stage, name)
     train_data = load_split(load_cfg, scene, "train", dynamic=field.dynamic)
     val = load_split(load_cfg, scene, "val", dynamic=field.dynamic, max_frames=train.eval_views)
     summary = train_nerf(field, train, train_data, val, layout.out, seed=seed, device=pick_device(),
                          log_dir=layout.logs, resume_dir=layout.resume, code_version=provenance.running_code_digest(),
                          lr_param=lr_param)
+    if choice:
+        summary.capacity_choice = choice
+        write_json(asdict(summary), layout.out / SUMMARY_FILE)
     layout.drop_resume()     # the outputs are written: nothing left to resume
     return summary

@@ -21,7 +21,7 @@ def _busiest(values: np.ndarray, k: int) -> list[int]:
 def plot_mse_map(weights: np.ndarray, images: np.ndarray, out: str | Path, *, seed: int, patch: int,
                  exponent: float, samples: int = 3000) -> None:
     """Fig. 10: a training frame, its weight map (block MSE ** exponent) and ``samples`` pixels drawn from the
-    frame's weights as black dots."""
+    frame's weights as dots (magenta rather than the report's black, which vanish on a checkered floor)."""
     frame = _busiest(weights, 1)[0]
     w = weights[frame]
     fig, axes = plt.subplots(1, 3, figsize=(10, 3.6))
@@ -35,7 +35,7 @@ def plot_mse_map(weights: np.ndarray, images: np.ndarray, out: str | Path, *, se
         rng = np.random.default_rng(0)
         pick = rng.choice(w.size, size=samples, p=(w / w.sum()).reshape(-1))
         rows, cols = np.divmod(pick, w.shape[1])
-        axes[2].scatter(cols, rows, s=1.5, c="black", marker=".", linewidths=0)
+        axes[2].scatter(cols, rows, s=3, c="magenta", marker=".", linewidths=0)
     axes[2].set_title(f"{samples} pixels drawn from the map", fontsize=9)
     for ax in axes:
         ax.axis("off")

@@ -4,7 +4,9 @@
   ``patch`` blocks of each frame (edge blocks of a frame whose size is not a multiple of the patch are kept,
   smaller), raised to ``exponent``; a block N times worse is drawn N^exponent times as often.
 - Delta map (Sec. 6): for every training pixel, the sum over ``n`` equally spaced points of its ray of the L1 norm
-  of the D-NeRF deformation dx at the frame's time; a threshold on it gives the moving-region mask.
+  of the D-NeRF deformation dx at the frame's time; a threshold on it gives the moving-region mask. The deformation
+  is unconstrained in empty space, so the plain sum can be large on every ray; ``weighting="render"`` weights each
+  point by its volume-rendering weight at that time instead (the expected |dx| where the ray meets matter).
 
 Arrays are per training pixel in the RayBank's frame-major order (frame, row, column), flattened.
 """
@@ -18,7 +20,7 @@ import torch
 
 from .cameras import frame_rays
 from .data import SceneData
-from .render import ray_aabb
+from .render import compute_weights, ray_aabb
 
 THRESHOLD_METHODS = ("otsu", "quantile", "absolute")
 
@@ -63,12 +65,14 @@ def mse_weights(renders: np.ndarray, targets: np.ndarray, patch: int, exponent: 
 
 @torch.no_grad()
 def delta_map(deformation: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], data: SceneData, n_samples: int,
-              device: torch.device, *, bound: float | None = None, chunk: int = 4096) -> np.ndarray:
+              device: torch.device, *, bound: float | None = None, chunk: int = 4096,
+              density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor] | None = None) -> np.ndarray:
     """(N*H*W,) sum over ``n_samples`` equally spaced points of each training ray of ``|dx|_1`` at its frame's time.
 
     ``deformation(x (M, 3), t (M, 1)) -> dx (M, 3)``. The points are the midpoints of ``n_samples`` equal bins of
     [near, far], or of the ray's chord through the box [-bound, bound]^3 when ``bound`` is given (the scene box of
-    an occupancy-grid model; a ray that misses the box sums to 0)."""
+    an occupancy-grid model; a ray that misses the box sums to 0). With ``density(x, t) -> sigma (M,)`` each point
+    counts with its volume-rendering weight along the ray (equal bins, finite last bin)."""
     if data.times is None:
         raise ValueError(f"{data.root}: the delta map needs a dynamic scene with per-frame time")
     if n_samples < 1:
@@ -93,7 +97,11 @@ def delta_map(deformation: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
             x = oc[:, None, :] + t[..., None] * dc[:, None, :]
             times = torch.full((x.shape[0] * n_samples, 1), float(data.times[f]), device=device)
             dx = deformation(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples, 3)
-            total = dx.abs().sum(dim=(-1, -2))
+            per_point = dx.abs().sum(dim=-1)                                     # (R, S)
+            if density is not None:
+                sigma = density(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples)
+                per_point = per_point * compute_weights(sigma, t, dc, deltas=((hi - lo) / n_samples)[:, None])
+            total = per_point.sum(dim=-1)
             out.append(torch.where(hit, total, torch.zeros_like(total)).cpu())
     return torch.cat(out).numpy().astype(np.float64)
 

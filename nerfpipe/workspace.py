@@ -1,5 +1,6 @@
 """A throw-away copy of a nerfpipe checkout (what a fresh clone has, without generated outputs), for running the
-real dvc.yaml with other params: the end-to-end tests and the real-data runs use it."""
+real dvc.yaml with other params: the end-to-end tests and the real-data runs use it. Like a clone, it is a git
+repo with one commit (DVCLive, and `dvc exp`, need a commit to stand on)."""
 from __future__ import annotations
 
 import shutil
@@ -22,5 +23,9 @@ def copy_workspace(src: str | Path, dest: str | Path) -> Path:
         else:
             shutil.copy2(item, dest / item.name)
     (dest / "dvc.lock").unlink(missing_ok=True)
-    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
+    git = lambda *a: subprocess.run(["git", "-c", "user.name=nerfpipe", "-c", "user.email=nerfpipe@localhost", *a],
+                                    cwd=dest, check=True, capture_output=True)
+    git("init", "-q")
+    git("add", "-A")
+    git("commit", "-q", "-m", "workspace copy")
     return dest

@@ -38,7 +38,7 @@ def run(cfg: Ablate2DRun, args) -> None:
     layout = RunLayout.of("ablate2d", args.config, args.seed)
     image = read_rgb_png(args.image)
     result = fit_image(image, cfg.model, cfg.train, seed=args.seed, device=pick_device(),
-                       log_path=layout.logs / "train.tsv", resume_dir=layout.resume)
+                       log_dir=layout.logs, resume_dir=layout.resume)
     out = layout.out
     out.mkdir(parents=True, exist_ok=True)
     save_png(out / "recon.png", result.recon)

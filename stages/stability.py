@@ -15,15 +15,13 @@ from pathlib import Path
 
 from nerfpipe import metrics
 from nerfpipe.cli import stage_main
-from nerfpipe.config import load_section
-from nerfpipe.config.nerf import DYNAMIC_FIELDS, STATIC_FIELDS, MemberRun, StabilityConfig, member_run
+from nerfpipe.config import ConfigError, load_section
+from nerfpipe.config.nerf import TRAINING_GROUPS, MemberRun, StabilityConfig, member_run
 from nerfpipe.data.from_config import load_split
 from nerfpipe.runtime import pick_device
 from nerfpipe.train import train_nerf
 from nerfpipe.utils import write_json
 
-GROUPS = {"static": ("train_static", "variants", "data.static", STATIC_FIELDS, "data/scenes/static"),
-          "dynamic": ("pretrain", "models", "data.dynamic", DYNAMIC_FIELDS, "data/scenes/dynamic")}
 
 
 @dataclass(frozen=True)
@@ -34,21 +32,25 @@ class StabilityRun:
 
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--group", required=True, choices=list(GROUPS))
+    ap.add_argument("--group", required=True, choices=list(TRAINING_GROUPS))
     ap.add_argument("--member", required=True)
     ap.add_argument("--lr-scale", type=float, required=True)
     return ap
 
 
 def configure(params, args) -> StabilityRun:
-    stage, members, data_key, families, _ = GROUPS[args.group]
-    return StabilityRun(member_run(params, stage, members, args.member, data_key, families),
+    g = TRAINING_GROUPS[args.group]
+    member = member_run(params, g.stage, g.members, args.member, g.data_key, g.families)
+    if member.field is None:
+        raise ConfigError(f"stability.{args.group}: {args.member!r} is `model: auto`; a stability probe needs a "
+                          f"member with a field of its own")
+    return StabilityRun(member,
                         load_section(StabilityConfig, "stability", params, keys=("steps", "seed", "collapse_opacity",
                                                                                   "stall_db")))
 
 
 def run(cfg: StabilityRun, args) -> None:
-    *_, scene = GROUPS[args.group]
+    scene = TRAINING_GROUPS[args.group].scene
     member, probe = cfg.member, cfg.probe
     train_cfg = dataclasses.replace(member.train, steps=probe.steps, lr=member.train.lr * args.lr_scale,
                                     lr_final=member.train.lr_final * args.lr_scale, eval_every=probe.steps,

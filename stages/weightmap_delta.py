@@ -51,9 +51,10 @@ def run(cfg: DeltaMapRun, args) -> None:
     train = load_split(cfg.data, args.scene, "train", dynamic=True)
     bound = model.cfg.scene_bound if model.cfg.point_sampler == "occupancy" else None
     t0 = time.perf_counter()
+    density = model.coarse.density if cfg.map.weighting == "render" else None
     with autocast(device, "bf16"):
         delta = delta_map(model.coarse.deformation, train, cfg.map.n_samples, device, bound=bound,
-                          chunk=cfg.map.chunk)
+                          chunk=cfg.map.chunk, density=density)
     level = threshold_value(delta, cfg.map.threshold.method, cfg.map.threshold.value)
     mask = delta > level
     seconds = time.perf_counter() - t0
@@ -65,7 +66,7 @@ def run(cfg: DeltaMapRun, args) -> None:
     if train.masks is not None:
         scores.update(mask_scores(mask, train.masks))
     info = {"model": cfg.map.model, "seed": args.seed, "n_samples": cfg.map.n_samples,
-            "method": cfg.map.threshold.method, **scores, "map_seconds": seconds}
+            "weighting": cfg.map.weighting, "method": cfg.map.threshold.method, **scores, "map_seconds": seconds}
     write_json(info, out / "info.json")
     write_json({k: v for k, v in info.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
                Path("metrics/weightmaps") / f"delta-{args.seed}.json")

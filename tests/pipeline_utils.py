@@ -52,6 +52,9 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
     for stage in ("eval_static", "eval_pretrain"):
         p[stage]["perceptual"], p[stage]["crop"] = ["detail"], 8
     p["stability"].update(steps=6, lr_scales=[1, 64], static=["nerf3d"], dynamic=["tnerf"])
+    p["capacity"]["steps"] = 6
+    for group in ("static", "dynamic"):
+        p["capacity"][group]["candidates"] = {"narrow": {"width": 8}, "default": {}}
 
 
 def git_commit(repo: Path, message: str) -> None:
@@ -77,12 +80,19 @@ def dvc(repo: Path, *args: str, check: bool = True, env: dict | None = None) -> 
     return proc
 
 
-def ran_stages(output: str) -> list[str]:
-    return [line.split("'")[1] for line in output.splitlines() if line.startswith("Running stage '")]
+# check_params reads every section, so it reruns (a few seconds, no data) on any params edit; its output is the
+# same for every valid edit, so nothing downstream reruns because of it. The helpers leave it out unless asked.
+CHECK_STAGE = "check_params"
 
 
-def stale_stages(repo: Path, *targets: str) -> set[str]:
-    return set(json.loads(dvc(repo, "status", *targets, "--with-deps", "--json").stdout))
+def ran_stages(output: str, with_check: bool = False) -> list[str]:
+    ran = [line.split("'")[1] for line in output.splitlines() if line.startswith("Running stage '")]
+    return ran if with_check else [s for s in ran if s != CHECK_STAGE]
+
+
+def stale_stages(repo: Path, *targets: str, with_check: bool = False) -> set[str]:
+    stale = set(json.loads(dvc(repo, "status", *targets, "--with-deps", "--json").stdout))
+    return stale if with_check else stale - {CHECK_STAGE}
 
 
 def lock_hash(repo: Path, stage: str, out: str) -> str:

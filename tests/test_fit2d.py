@@ -1,3 +1,5 @@
+import shutil
+
 import numpy as np
 import pytest
 import torch
@@ -6,6 +8,7 @@ from nerfpipe.config import ConfigError
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
 from nerfpipe.fit2d import ImageField, fit_image, pixel_coordinates
 from nerfpipe.images import load_source_image
+from nerfpipe.tracking import read_series
 
 CPU = torch.device("cpu")
 
@@ -60,14 +63,14 @@ def test_killed_run_resumes_to_same_result(tmp_path, monkeypatch):
 
     monkeypatch.setattr(torch.optim.Adam, "step", dying_step)
     with pytest.raises(KeyboardInterrupt):
-        fit_image(img, model, train, seed=1, device=CPU, progress=False, resume_dir=ckpt, log_path=tmp_path / "log.tsv")
+        fit_image(img, model, train, seed=1, device=CPU, progress=False, resume_dir=ckpt, log_dir=tmp_path / "log")
     monkeypatch.setattr(torch.optim.Adam, "step", real_step)
     assert torch.load(ckpt / "checkpoint.pt", weights_only=False)["step"] == 3
-    (tmp_path / "log.tsv").unlink()                  # DVC deletes the log output before rerunning the stage
+    shutil.rmtree(tmp_path / "log")                  # DVC deletes the log output before rerunning the stage
     resumed = fit_image(img, model, train, seed=1, device=CPU, progress=False, resume_dir=ckpt,
-                        log_path=tmp_path / "log.tsv")
+                        log_dir=tmp_path / "log")
     assert resumed.psnr == pytest.approx(full.psnr, abs=1e-6)
-    steps = [int(line.split("\t")[0]) for line in (tmp_path / "log.tsv").read_text().splitlines()[1:]]
+    steps = read_series(tmp_path / "log", "train")["step"].tolist()
     assert steps == list(range(1, 6 * 4 + 1))   # the curve continues without duplicated rows
 
 

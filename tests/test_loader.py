@@ -286,3 +286,37 @@ def test_real_dnerf_lego_quirks(shared_datasets):
     assert val_as_test.file_paths[1].endswith("val/r_10.png") and val_as_test.times[1] == 1.0
     padded = load_scene(root, "test", resolution=40, max_frames=1)
     assert padded.file_paths[0].endswith("test/r_000.png") and padded.images.shape == (1, 40, 40, 3)
+
+
+# ---------------------------------------------------------------- what images are accepted, what is refused
+
+def test_grey_grey_alpha_and_16_bit_images_are_read_correctly(tmp_path):
+    grey = np.full((4, 4), 128, np.uint8)
+    grey_alpha = np.stack([np.full((4, 4), 64, np.uint8), np.full((4, 4), 255, np.uint8)], axis=-1)
+    deep = np.full((4, 4), 65535 // 4, np.uint16)        # 16-bit grey (PIL writes no 16-bit colour PNG)
+    _write(tmp_path, "train", [grey, grey_alpha, deep])
+    d = load_scene(tmp_path, "train")
+    assert np.allclose(d.images[0], 128 / 255) and np.allclose(d.alpha[0], 1.0)
+    assert np.allclose(d.images[1], 64 / 255) and np.allclose(d.alpha[1], 1.0)
+    assert np.allclose(d.images[2], (65535 // 4) / 65535, atol=1e-6)          # 16-bit scaled by 65535, not 255
+
+
+def test_a_pose_that_is_not_invertible_and_a_file_that_is_not_an_image(scene):
+    root, _ = scene
+    _edit_json(root, "train", lambda m: m["frames"][1].__setitem__("transform_matrix", np.zeros((4, 4)).tolist()))
+    with pytest.raises(SceneError, match=r"frame 1 \(./train/r_1\): transform_matrix is not invertible"):
+        load_scene(root, "train")
+
+
+def test_garbage_image_bytes_name_the_file(scene):
+    root, _ = scene
+    (root / "val" / "r_0.png").write_bytes(b"\x89PNG garbage")
+    with pytest.raises(SceneError, match=r"val/r_0.png: not a readable image"):
+        load_scene(root, "val")
+
+
+def test_unparsable_json_names_the_file(scene):
+    root, _ = scene
+    (root / "transforms_val.json").write_text("{ not json")
+    with pytest.raises(SceneError, match=r"transforms_val.json: not valid JSON"):
+        load_scene(root, "val")

@@ -38,6 +38,7 @@ def test_nerf_pipeline_resume_granular_params_and_cache(tmp_path):
     repo = copy_repo(tmp_path / "repo")
     edit_params(repo, _tiny)
 
+    dvc(repo, "repro", "capacity_choice")          # upstream, uninterrupted: the stop below is for the training stage
     killed = dvc(repo, "repro", "train_static@nerf5d-0", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
     assert killed.returncode != 0
     assert "stopped after the checkpoint of step 4" in killed.stdout + killed.stderr
@@ -79,16 +80,48 @@ def test_nerf_pipeline_resume_granular_params_and_cache(tmp_path):
     dvc(repo, "repro", "-f", "-s", "make_static_scene")
     assert stale_stages(repo, "eval_static") == set()
 
+    # capacity_choice reads which members are `model: auto`: it reruns (seconds), its member files do not change
     edit_params(repo, lambda p: p["train_static"]["variants"]["nerf3d"].update(width=12))
-    assert stale_stages(repo, "eval_static", "eval_pretrain") == {"train_static@nerf3d-0", "eval_static"}
+    assert stale_stages(repo, "eval_static", "eval_pretrain") == {"train_static@nerf3d-0", "eval_static",
+                                                                   "capacity_choice"}
     edit_params(repo, lambda p: p["pretrain"]["models"]["dnerf"].update(deform_width=12))
     assert stale_stages(repo, "eval_static", "eval_pretrain") == {
-        "train_static@nerf3d-0", "eval_static", "pretrain@dnerf-0", "eval_pretrain"}
+        "train_static@nerf3d-0", "eval_static", "pretrain@dnerf-0", "eval_pretrain", "capacity_choice"}
+
+
+def test_model_auto_trains_the_capacity_choice_and_only_it_reruns(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    edit_params(repo, _tiny)
+    dvc(repo, "repro", "eval_static")
+    table = (repo / "reports/tables/capacity.csv").read_text().splitlines()
+    assert table[0].startswith("group,candidate") and len(table) == 1 + 4      # 2 candidates x 2 scenes
+    marker = (repo / "runs/capacity/members/train_static/nerf3d.json").read_bytes()
+    assert json.loads(marker) == {"stage": "train_static", "member": "nerf3d", "auto": False}
+
+    edit_params(repo, lambda p: p["train_static"]["variants"].update(auto={"model": "auto"}))
+    out = dvc(repo, "repro", "eval_static").stdout
+    assert set(ran_stages(out)) == {"capacity_choice", "train_static@auto-0", "eval_static"}
+    choice = json.loads((repo / "runs/capacity/static.json").read_text())
+    summary = json.loads((repo / "runs/train_static/auto-0/summary.json").read_text())
+    assert summary["capacity_choice"] == choice["choice"] in ("narrow", "default")
+    saved = torch.load(repo / "runs/train_static/auto-0/model.pt", map_location="cpu", weights_only=False)
+    assert saved["field_config"]["width"] == (8 if choice["choice"] == "narrow" else 16)
+    assert json.loads((repo / "metrics/static/auto-0.json").read_text())["capacity_choice"] == choice["choice"]
+    assert (repo / "runs/capacity/members/train_static/nerf3d.json").read_bytes() == marker
+
+    # a new tolerance reruns the choice; of the training runs at most the auto member follows
+    edit_params(repo, lambda p: p["capacity"].update(tolerance_db=0.0))
+    assert stale_stages(repo, "eval_static") == {"capacity_choice"}
+    out = dvc(repo, "repro", "eval_static").stdout
+    assert set(ran_stages(out)) <= {"capacity_choice", "train_static@auto-0", "eval_static"}
+    best = json.loads((repo / "runs/capacity/static.json").read_text())
+    assert best["choice"] == best["best"]
 
 
 def test_a_code_change_retrains_from_step_zero(tmp_path):
     repo = copy_repo(tmp_path / "repo")
     edit_params(repo, _tiny)
+    dvc(repo, "repro", "capacity_choice")
     killed = dvc(repo, "repro", "pretrain@tnerf-0", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
     assert "stopped after the checkpoint of step 4" in killed.stdout + killed.stderr
     assert (repo / "checkpoints/pretrain/tnerf-0/checkpoint.pt").is_file()

@@ -1,72 +1,87 @@
-"""The write-up reads its numbers from the tables and checks the report's claims against them."""
+"""The write-up: numbers come from the tables and per-run metrics, the report's own Table 1 stands beside ours in
+both PSNR conventions, and every claim gets the verdict the rule gives for the per-seed numbers."""
+import json
+
 import pandas as pd
 
-from nerfpipe.report import build_report, ratio_phrase
+from nerfpipe.metrics import REPORT_PSNR_OFFSET_DB
+from nerfpipe.reference import TABLE1
+from nerfpipe.report import Inputs, build_report, ratio_phrase
 
 
-def _write(tables, name, rows):
-    pd.DataFrame(rows).to_csv(tables / name, index=False)
+def _inputs(tmp_path) -> Inputs:
+    inp = Inputs(tables=tmp_path / "tables", metrics=tmp_path / "metrics", logs=tmp_path / "logs",
+                 figures=tmp_path / "figures")
+    inp.tables.mkdir(parents=True)
+    return inp
 
 
-def test_report_states_which_findings_hold(tmp_path):
-    rows = [dict(name=n, layers=4, width=1024, freqs=10, pe=n != "nope", params=1000, psnr=p, psnr_report=p + 48.13,
-                 ssim=0.9, train_seconds=s)
-            for n, p, s in [("l3", 28.0, 20), ("l4", 30.0, 30), ("l5", 29.5, 40), ("w64", 18.0, 2), ("w256", 24.0, 5),
-                            ("f2", 22.0, 30), ("f5", 27.0, 30), ("nope", 17.0, 30)]]
-    _write(tmp_path, "ablation2d.csv", rows)
-    _write(tmp_path, "static.csv", [dict(name="nerf5d", field="nerf5d", psnr=20.0, ssim=0.8, params=10),
-                                    dict(name="nerf3d", field="nerf3d", psnr=19.5, ssim=0.8, params=9),
-                                    dict(name="nerf5d_nope", field="nerf5d_nope", psnr=15.0, ssim=0.6, params=9)])
-    _write(tmp_path, "pretrain.csv", [dict(name="tnerf", field="tnerf", psnr=21.0, ssim=0.8, psnr_moving=15.0,
-                                           psnr_static=22.0, params=10),
-                                      dict(name="dnerf", field="dnerf", psnr=20.0, ssim=0.8, psnr_moving=16.0,
-                                           psnr_static=21.0, params=12)])
-    text = build_report(tmp_path, {"static scene": "procedural"})
-    assert "More layers is better (3 < 4 < 5 at width 1024): l3 28.00 < l4 30.00 < l5 29.50 dB — does NOT hold." in text
-    assert "More width is better (64 < 256 < 1024 at 4 layers): w64 18.00 < w256 24.00 < l4 30.00 dB — holds." in text
-    assert "no-PE has 17.00 dB — holds." in text
-    assert "5D with PE vs without PE: +5.00 dB; 5D vs 3D (directions): +0.50 dB — holds." in text
-    assert "- moving pixels: T-NeRF 15.00 dB, D-NeRF 16.00 dB — D-NeRF wins (-1.00 dB)." in text
-    assert "The report found T-NeRF better than D-NeRF on lego: holds here (+1.00 dB)." in text
-    assert "5D vs 3D: directions help (+0.50 dB)." in text
+def _metric(inp, group, name, **values):
+    path = inp.metrics / group / f"{name}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(values))
 
 
-def test_small_differences_are_ties(tmp_path):
-    _write(tmp_path, "pretrain.csv", [dict(name="tnerf", field="tnerf", psnr=17.00, ssim=0.5, params=1),
-                                      dict(name="dnerf", field="dnerf", psnr=17.04, ssim=0.5, params=1)])
-    text = build_report(tmp_path, {})
-    assert "- whole frames: T-NeRF 17.00 dB, D-NeRF 17.04 dB — no measurable difference" in text
-    assert "tie at this budget here (-0.04 dB)" in text
+def _ablation(inp, psnrs: dict[str, tuple[float, float]]):
+    rows = []
+    for name, (a, b) in psnrs.items():
+        row = TABLE1[name]
+        for seed, p in enumerate((a, b)):
+            _metric(inp, "ablate2d", f"{name}-{seed}", config=name, seed=seed, psnr=p, psnr_report=p + 48.13,
+                    ssim=0.9, train_seconds=10.0, params=100, steps=10)
+        rows.append(dict(name=name, layers=row.layers, width=row.width, freqs=row.freqs, pe=row.pe, seeds=2,
+                         params=100, psnr=(a + b) / 2, psnr_std=abs(a - b) / 2 ** 0.5, psnr_report=(a + b) / 2 + 48.13,
+                         ssim=0.9, ssim_std=0.0, train_seconds=10.0))
+    pd.DataFrame(rows).to_csv(inp.tables / "ablation2d.csv", index=False)
 
 
-def test_missing_tables_are_said_not_invented(tmp_path):
-    text = build_report(tmp_path, {})
-    assert "_2D ablation table not found._" in text and "_Static NeRF table not found._" in text
+def test_table1_of_the_report_stands_beside_ours_in_both_conventions(tmp_path):
+    inp = _inputs(tmp_path)
+    _ablation(inp, {"l3": (29.0, 29.2), "l4": (31.0, 31.2), "l5": (31.1, 31.0), "w64": (20.0, 20.1),
+                    "w256": (25.0, 25.1), "f2": (24.0, 24.2), "f5": (30.0, 30.1), "nope": (18.0, 18.2)})
+    text = build_report(inp, {})
+    l5 = TABLE1["l5"]
+    assert f"{l5.psnr_report:.2f} | {l5.psnr_report - REPORT_PSNR_OFFSET_DB:.2f}" in text      # 80.08 | 31.95
+    assert f"| {31.05 - l5.psnr:.2f} |" in text                                                # ours minus theirs
+    # verdicts against the spread: 3 < 4 holds clearly, 4 < 5 is within noise, so the chain is within noise
+    assert "- more layers (3 < 4 < 5 at width 1024): **within noise**" in text
+    assert "- more width (64 < 256 < 1024 at 4 layers): **holds**" in text
+    assert "no PE is the worst row: **holds**" in text
+    assert "the size of the no-PE drop (l4 - nope): +13.00 dB ± 0.00 (se), 2 seeds here, 7.35 dB in the report" in text
+    assert "Spearman rank correlation" in text
 
 
-def test_sampler_comparison_pairs_variants_of_the_same_field(tmp_path):
-    common = dict(ssim=0.8, params=10, steps=1000)
-    _write(tmp_path, "static.csv", [
-        dict(name="nerf5d", field="nerf5d", point_sampler="occupancy", psnr=21.5, train_seconds=100,
-             samples_per_ray=12.0, render_seconds_per_view=0.2, **common),
-        dict(name="nerf3d", field="nerf3d", point_sampler="occupancy", psnr=21.0, train_seconds=90,
-             samples_per_ray=13.0, render_seconds_per_view=0.2, **common),
-        dict(name="nerf5d_hier", field="nerf5d", point_sampler="hierarchical", psnr=21.8, train_seconds=250,
-             samples_per_ray=96.0, render_seconds_per_view=1.6, **common)])
-    text = build_report(tmp_path, {})
-    assert ("- `nerf5d` (occupancy) vs `nerf5d_hier` (hierarchical), same field and steps: 21.50 vs 21.80 dB "
-            "(-0.30 dB), 100 vs 250 s of training (2.5x faster), 12.0 vs 96 network queries per ray, "
-            "0.20 vs 1.60 s per rendered view.") in text
-    assert "`nerf3d` (occupancy) vs" not in text
-    assert "All variants trained 1000 steps (90-250 s each)" in text
+def test_claims_of_the_samplers_get_paired_verdicts(tmp_path):
+    inp = _inputs(tmp_path)
+    pd.DataFrame([dict(model="dnerf", sampler="uniform", step=3, seeds=2, psnr=20.0)]).to_csv(
+        inp.tables / "finetune.csv", index=False)
+    for seed, (uni, mse, tu, td) in enumerate([(20.0, 19.5, 21.0, 21.3), (20.2, 19.6, 21.1, 21.35)]):
+        for model, sampler, p in (("dnerf", "uniform", uni), ("dnerf", "mse", mse), ("tnerf", "uniform", tu),
+                                  ("tnerf", "delta", td)):
+            _metric(inp, "finetune", f"{model}-{sampler}-{seed}", model=model, sampler=sampler, seed=seed, psnr=p,
+                    ssim=0.8 + (0.01 if sampler == "delta" else 0) + 0.001 * seed, psnr_moving=10.0,
+                    train_seconds=5.0, sampler_fallback=None)
+    text = build_report(inp, {})
+    assert "- the MSE sampler's PSNR is lower than uniform's: **holds** (-0.55 dB" in text
+    assert "- the delta sampler gives higher PSNR (the report: +0.2 dB): **holds** (+0.28 dB" in text
+    assert "- the delta sampler gives higher SSIM: **holds**" in text
+    assert "- the delta sampler gives higher PSNR on the moving pixels: **within noise** (+0.00 dB" in text
+
+
+def test_missing_inputs_are_said_not_invented(tmp_path):
+    text = build_report(_inputs(tmp_path), {})
+    for what in ("2D ablation table", "Static NeRF table", "Dynamic pretrain table", "Fine-tuning table"):
+        assert f"_{what} not found._" in text
 
 
 def test_speed_ratios_say_slower_when_they_are(tmp_path):
     assert ratio_phrase(250, 100) == "2.5x faster"
     assert ratio_phrase(80, 100) == "1.2x slower"          # never "0.8x faster"
-    pair = [dict(name="nerf5d", field="nerf5d", point_sampler="occupancy", psnr=21.5, train_seconds=300,
-                 samples_per_ray=12.0, render_seconds_per_view=0.2, ssim=0.8, params=10, steps=10),
-            dict(name="nerf5d_hier", field="nerf5d", point_sampler="hierarchical", psnr=21.8, train_seconds=240,
-                 samples_per_ray=96.0, render_seconds_per_view=1.6, ssim=0.8, params=10, steps=10)]
-    _write(tmp_path, "static.csv", pair)
-    assert "300 vs 240 s of training (1.2x slower)" in build_report(tmp_path, {})
+    inp = _inputs(tmp_path)
+    common = dict(ssim=0.8, params=10, steps=10, seeds=1, field="nerf5d")
+    pd.DataFrame([dict(name="nerf5d", point_sampler="occupancy", psnr=21.5, train_seconds=300, samples_per_ray=12.0,
+                       render_seconds_per_view=0.2, **common),
+                  dict(name="nerf5d_hier", point_sampler="hierarchical", psnr=21.8, train_seconds=240,
+                       samples_per_ray=96.0, render_seconds_per_view=1.6, **common)]).to_csv(
+        inp.tables / "static.csv", index=False)
+    assert "300 vs 240 s of training (1.2x slower)" in build_report(inp, {})

@@ -1,8 +1,10 @@
 """Trainer: resume after a kill (only by the same params, data and code), non-finite losses, the validation
 render's background, determinism, and PE beating raw inputs on a tiny procedural scene."""
 import math
+import shutil
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 
@@ -12,6 +14,7 @@ from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
 from nerfpipe.data import load_scene
 from nerfpipe.model import load_model
 from nerfpipe.pixel_sampler import OneFrameSampler, PixelSampler, RayBank
+from nerfpipe.tracking import read_series
 from nerfpipe.train import STOP_AFTER_STEP_ENV, train_nerf
 
 CPU = torch.device("cpu")
@@ -50,15 +53,16 @@ def test_killed_run_resumes_to_same_result(tiny_static_scene, tmp_path, monkeypa
     monkeypatch.setattr(torch.optim.Adam, "step", real_step)
     assert torch.load(tmp_path / "ckpt" / "checkpoint.pt", weights_only=False)["step"] == 10
     # DVC deletes a stage's log outputs before it reruns it: the resumed run rebuilds them from the checkpoint
-    (tmp_path / "killed_logs" / "train.tsv").unlink()
+    shutil.rmtree(tmp_path / "killed_logs")
     resumed = train_nerf(field, cfg, train, val, tmp_path / "killed", seed=0, log_dir=tmp_path / "killed_logs",
                          device=CPU, resume_dir=tmp_path / "ckpt", progress=False)
     assert resumed.resumed_from == 10
     assert resumed.final_val_psnr == pytest.approx(full.final_val_psnr, abs=1e-6)
     assert torch.equal(_params(tmp_path / "killed"), _params(tmp_path / "full"))
-    assert (tmp_path / "killed_logs" / "train.tsv").read_text() == (tmp_path / "full_logs" / "train.tsv").read_text()
-    steps = [int(l.split("\t")[0]) for l in (tmp_path / "killed_logs" / "train.tsv").read_text().splitlines()[1:]]
-    assert steps == [5, 10, 15, 20]
+    killed_log, full_log = read_series(tmp_path / "killed_logs", "train"), read_series(tmp_path / "full_logs", "train")
+    assert killed_log["step"].tolist() == [5, 10, 15, 20]                       # no row lost or duplicated
+    pd.testing.assert_frame_equal(killed_log.drop(columns="train_seconds"), full_log.drop(columns="train_seconds"))
+    assert read_series(tmp_path / "killed_logs", "val")["step"].tolist() == [10, 20]
 
 
 def _killed_at(field, cfg, train, val, out, ckpt, monkeypatch, step, **kw):

@@ -44,6 +44,8 @@ class DeltaMapConfig:
     points of each training ray, thresholded into the moving-region mask."""
     model: str = "dnerf"
     n_samples: int = spec(64, lo=1, hi=4096)
+    # sum: the report's plain sum of |dx| along the ray; render: each point weighted by its volume-rendering weight
+    weighting: Literal["sum", "render"] = "sum"
     threshold: ThresholdConfig = spec(default_factory=ThresholdConfig)
     chunk: int = spec(4096, lo=64, hi=1 << 22)
 

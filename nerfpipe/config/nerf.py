@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, Mapping
 
-from nerfpipe.config.core import ConfigError, Precision, load_list, load_section, member_names, spec
+from nerfpipe.config.core import ConfigError, Precision, build, load_list, load_section, member_names, section, spec
 from nerfpipe.config.scenes import EVAL_LOAD_KEYS, TRAIN_LOAD_KEYS, SceneLoadConfig
 
 FieldKind = Literal["nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf"]
 STATIC_FIELDS = ("nerf5d", "nerf3d", "nerf5d_nope")
 DYNAMIC_FIELDS = ("tnerf", "dnerf")
 PointSampler = Literal["hierarchical", "occupancy"]
+AUTO = "auto"    # a member `{model: auto}` trains the capacity stage's choice for its scene (runs/capacity/<group>.json)
 # hierarchical's stratified coarse samples: "linspace" is nerf-pytorch / D-NeRF (bins centred on
 # linspace(near, far, N), half-width end bins when perturbed); "equal" is N equal bins with a sample in each.
 StratifiedBins = Literal["linspace", "equal"]
@@ -39,6 +40,7 @@ class FieldConfig:
     deform_depth: int | None = spec(None, lo=1, hi=16)  # dnerf: the deformation MLP
     deform_width: int | None = spec(None, lo=4, hi=2048)
     deform_skips: tuple[int, ...] | None = spec(None, lo=0, hi=15)   # joins PE(x) only, as D-NeRF's code
+    deform_l1: float | None = spec(None, lo=0.0, hi=100.0)            # dnerf: weight of mean |dx|_1 in the loss
     # hierarchical: NeRF's stratified + importance samples over [near, far]. occupancy: n_coarse stratified samples
     # over the ray's chord through the scene box, of which only those in occupied grid cells reach the network.
     point_sampler: PointSampler = "hierarchical"
@@ -67,7 +69,7 @@ class FieldConfig:
         _check_skips(self.skips, self.depth, f"{path}.skips")
         needs = {"time_freqs": self.field in DYNAMIC_FIELDS,
                  "deform_depth": self.field == "dnerf", "deform_width": self.field == "dnerf",
-                 "deform_skips": self.field == "dnerf"}
+                 "deform_skips": self.field == "dnerf", "deform_l1": self.field == "dnerf"}
         for key, needed in needs.items():
             value = getattr(self, key)
             if needed and value is None:
@@ -117,9 +119,9 @@ def check_field_family(cfg: FieldConfig, allowed: tuple[str, ...], key_path: str
 
 @dataclass(frozen=True)
 class MemberRun:
-    """What a NeRF training stage reads for one member (variant / model): its field, the shared training knobs,
-    and how to load the scene."""
-    field: FieldConfig
+    """What a NeRF training stage reads for one member (variant / model): its field (None for ``{model: auto}``:
+    the capacity stage's choice, read when the stage runs), the shared training knobs, and how to load the scene."""
+    field: FieldConfig | None
     train: NeRFTrainConfig
     data: SceneLoadConfig
 
@@ -137,8 +139,15 @@ def member_run(params, stage: str, members: str, name: str, data_key: str, allow
     """``<stage>.<members>.<name>`` over ``<stage>.defaults``, ``<stage>.train`` and the training part of
     ``data_key`` (resolution, background; not the test split)."""
     key = f"{stage}.{members}.{name}"
-    field = load_section(FieldConfig, key, params, defaults=f"{stage}.defaults")
-    check_field_family(field, allowed, key)
+    node = section(params, key)
+    if is_auto(node):
+        if len(node) != 1:
+            raise ConfigError(f"{key}: `model: auto` takes the capacity stage's choice whole; remove "
+                              f"{', '.join(k for k in node if k != 'model')}")
+        field = None
+    else:
+        field = load_section(FieldConfig, key, params, defaults=f"{stage}.defaults")
+        check_field_family(field, allowed, key)
     return MemberRun(field, load_section(NeRFTrainConfig, f"{stage}.train", params),
                      load_section(SceneLoadConfig, data_key, params, keys=TRAIN_LOAD_KEYS))
 
@@ -152,6 +161,50 @@ def group_eval(params, stage: str, members: str, eval_key: str, data_key: str) -
 
 
 @dataclass(frozen=True)
+class TrainingGroup:
+    """A scene group: the training stage, where its members are listed, its data section, the field kinds it
+    allows and the scene folder its stages read."""
+    stage: str
+    members: str
+    data_key: str
+    families: tuple[str, ...]
+    scene: str
+
+
+TRAINING_GROUPS = {"static": TrainingGroup("train_static", "variants", "data.static", STATIC_FIELDS,
+                                           "data/scenes/static"),
+                   "dynamic": TrainingGroup("pretrain", "models", "data.dynamic", DYNAMIC_FIELDS,
+                                            "data/scenes/dynamic")}
+
+
+def is_auto(node) -> bool:
+    return isinstance(node, Mapping) and node.get("model") == AUTO
+
+
+def candidate_field(params: Mapping, group: str, candidate: str) -> FieldConfig:
+    """``capacity.<group>.candidates.<candidate>`` over the sized member ``capacity.<group>.member`` over its
+    stage's defaults. A candidate changes sizes, not the kind of field."""
+    g = TRAINING_GROUPS[group]
+    member = section(params, f"capacity.{group}.member")
+    member_key = f"{g.stage}.{g.members}.{member}"
+    key = f"capacity.{group}.candidates.{candidate}"
+    base, over = section(params, member_key), section(params, key)
+    over = {} if over is None else over
+    if is_auto(base):
+        raise ConfigError(f"capacity.{group}.member: {member!r} is `model: auto` itself; name a member with a "
+                          f"field of its own")
+    if not isinstance(over, Mapping):
+        raise ConfigError(f"{key}: got {over!r}, expected a mapping of field knobs (depth, width, xyz_freqs, ...)")
+    if "field" in over:
+        raise ConfigError(f"{key}.field: a candidate sizes {member_key}'s field and cannot change its kind; "
+                          f"remove it")
+    defaults = section(params, f"{g.stage}.defaults")
+    field = build(FieldConfig, {**defaults, **base, **over}, key, strict=True)
+    check_field_family(field, g.families, key)
+    return field
+
+
+@dataclass(frozen=True)
 class StabilityConfig:
     """``stability``: short runs of named training members with their learning rate (and its final value)
     multiplied, to find where a method diverges (non-finite loss), collapses (renders only the background) or stalls."""
@@ -159,3 +212,14 @@ class StabilityConfig:
     seed: int = spec(0, lo=0)
     collapse_opacity: float = spec(0.01, lo=0.0, hi=1.0)   # mean held-out opacity below this: the field is empty
     stall_db: float = spec(1.0, lo=0.0, hi=100.0)          # less than this above an empty field's PSNR: stalled
+
+
+@dataclass(frozen=True)
+class CapacityConfig:
+    """``capacity``: every candidate trains ``steps`` steps; the choice is the candidate with the fewest parameters
+    whose test PSNR is within ``tolerance_db`` of the best."""
+    steps: int = spec(300, lo=1, hi=1_000_000)
+    seed: int = spec(0, lo=0)
+    tolerance_db: float = spec(0.5, lo=0.0, hi=100.0)
+
+

@@ -140,6 +140,10 @@ def read_transforms(json_path: Path, *, require_time: bool = False) -> dict:
             raise SceneError(f"{where} ({fr['file_path']}): transform_matrix must be 4x4, got shape {m.shape}")
         if not np.isfinite(m).all():
             raise SceneError(f"{where}: transform_matrix has non-finite entries")
+        det = float(np.linalg.det(m[:3, :3]))
+        if abs(det) < 1e-6:
+            raise SceneError(f"{where} ({fr['file_path']}): transform_matrix is not invertible (the rotation part has "
+                             f"determinant {det:.3g}); a camera-to-world pose needs a rotation")
         poses.append(m)
         if "time" in fr:
             t = fr["time"]
@@ -189,20 +193,31 @@ def resize_rgba(rgba: np.ndarray, H: int, W: int) -> np.ndarray:
 
 
 def _read_png(path: Path) -> np.ndarray:
-    img = iio.imread(path)
+    """RGBA float32 in [0, 1] from an 8- or 16-bit image that is grey, grey + alpha, RGB or RGBA."""
+    try:
+        img = iio.imread(path)
+    except Exception as exc:  # imageio raises many kinds for a file that is not an image
+        raise SceneError(f"{path}: not a readable image ({type(exc).__name__}: {exc})") from exc
     if img.ndim == 2:
         img = img[..., None]
-    scale = 65535.0 if img.dtype == np.uint16 else 255.0
-    img = img.astype(np.float32) / scale
-    if img.shape[-1] == 1:
-        img = np.repeat(img, 3, axis=-1)
-    if img.shape[-1] == 3:
-        img = np.concatenate([img, np.ones_like(img[..., :1])], axis=-1)
-    return img[..., :4]
+    if img.ndim != 3 or img.shape[-1] not in (1, 2, 3, 4):
+        raise SceneError(f"{path}: expected a grey, grey + alpha, RGB or RGBA image, got shape {img.shape}")
+    if img.dtype not in (np.uint8, np.uint16):
+        raise SceneError(f"{path}: expected 8- or 16-bit samples, got {img.dtype}")
+    img = img.astype(np.float32) / (65535.0 if img.dtype == np.uint16 else 255.0)
+    colour, alpha = (img[..., :1], img[..., 1:]) if img.shape[-1] in (1, 2) else (img[..., :3], img[..., 3:])
+    if colour.shape[-1] == 1:
+        colour = np.repeat(colour, 3, axis=-1)
+    if alpha.shape[-1] == 0:
+        alpha = np.ones_like(colour[..., :1])
+    return np.concatenate([colour, alpha], axis=-1)
 
 
 def _image_size(path: Path) -> tuple[int, int]:
-    props = iio.improps(path)
+    try:
+        props = iio.improps(path)
+    except Exception as exc:  # a truncated or foreign file
+        raise SceneError(f"{path}: not a readable image ({type(exc).__name__}: {exc})") from exc
     return int(props.shape[0]), int(props.shape[1])
 
 

@@ -16,7 +16,7 @@ from .nerf import NeRFField
 TNERF_TIME_FREQS = 6
 
 FIELD_KINDS = ("nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf")
-_DEFORM_KEYS = ("deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs", "time_freqs")
+_DEFORM_KEYS = ("deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs", "time_freqs", "deform_l1")
 
 
 def _default_skips(depth: int) -> tuple[int, ...]:
@@ -56,7 +56,8 @@ def make_field(kind: str, **kw) -> nn.Module:
                                                       _default_skips(deform.get("deform_depth", depth))),
                               xyz_freqs=deform.get("deform_xyz_freqs", canonical.xyz_enc.num_freqs),
                               time_freqs=deform.get("time_freqs", 10),
-                              include_input=kw.get("include_input", True))
+                              include_input=kw.get("include_input", True),
+                              deform_l1=deform.get("deform_l1", 0.0))
     except TypeError as exc:
         raise TypeError(f"make_field({kind!r}): {exc}") from exc
     raise ValueError(f"unknown field kind {kind!r}; allowed: {', '.join(FIELD_KINDS)}")

@@ -17,14 +17,21 @@ class DNeRFField(nn.Module):
 
     The zero at t = 0 is a ``torch.where`` on the fp32 time (as D-NeRF's ``zero_canonical``), so it is exact in any
     precision: the canonical frame is the scene at t = 0. ``deformation(x, t)`` returns dx (fp32) for the samplers.
+
+    ``deform_l1`` > 0 (not in the report or the D-NeRF code) asks for sparse motion: after a forward in training
+    mode, ``penalty`` is ``deform_l1`` times the mean |dx|_1 of the queried points at t > 0, which the trainer adds
+    to the loss. Without it nothing keeps dx at 0 where nothing moves: the field can, for example, slide a periodic
+    texture by a period at no cost, and a mask made from |dx| (report Sec. 6) then marks static parts too.
     """
 
     uses_time = True
 
     def __init__(self, canonical: NeRFField, deform_depth: int = 8, deform_width: int = 256,
                  deform_skips: tuple[int, ...] = (4,), xyz_freqs: int | None = 10, time_freqs: int | None = 10,
-                 include_input: bool = True):
+                 include_input: bool = True, deform_l1: float = 0.0):
         super().__init__()
+        self.deform_l1 = float(deform_l1)
+        self.penalty: torch.Tensor | None = None
         if canonical.uses_time:
             raise ValueError("the canonical field of a D-NeRF must be static (time_freqs=None); got one that uses time")
         self.canonical = canonical
@@ -51,6 +58,11 @@ class DNeRFField(nn.Module):
         if t is None:
             raise ValueError("a D-NeRF field needs t (N, 1); got t=None")
         dx = self.deformation(x, t)
+        self.penalty = None
+        if self.training and self.deform_l1 > 0:
+            moving = (t.reshape(-1) != 0)          # t == 0 rows (the canonical frame, padding) have dx == 0 anyway
+            if bool(moving.any()):
+                self.penalty = self.deform_l1 * dx.reshape(-1, 3)[moving].abs().sum(dim=-1).mean()
         return self.canonical(x.float() + dx, d, None)
 
     def density(self, x: torch.Tensor, t: torch.Tensor | None = None) -> torch.Tensor:

@@ -1,13 +1,23 @@
-"""End to end: pretrain -> weight maps -> fine-tuning with each pixel sampler -> the comparison table, with tiny
-params through the repo's own dvc.yaml in a git repo; then the user's workflow: edit a sampler knob, `dvc status`
-names only that sampler's runs and what reads them, `dvc repro`, and `dvc metrics diff` shows only their files."""
+"""End to end, the whole pipeline on tiny params through the repo's own dvc.yaml in a git repo:
+
+- pretrain -> weight maps -> fine-tuning with each pixel sampler -> the comparison table; then the user's workflow:
+  edit a sampler knob, `dvc status` names only that sampler's runs, `dvc repro`, `dvc metrics diff` shows only theirs;
+- every other stage and the report: every figure it links exists and decodes, its numbers are the files' numbers,
+  the report's own Table 1 appears in both conventions, and a report knob reruns only the report;
+- the cache: `dvc status` is clean, a second `dvc repro` runs nothing, and a deleted training output comes back
+  with `dvc checkout` without a training log line written.
+"""
 import json
+import re
+import shutil
+import time
 
 import imageio.v3 as iio
 import numpy as np
 import pandas as pd
 import pytest
 
+from nerfpipe.reference import TABLE1
 from tests.pipeline_utils import copy_repo, dvc, edit_params, git_commit, ran_stages, stale_stages, tiny_params
 
 pytestmark = pytest.mark.slow
@@ -15,7 +25,10 @@ pytestmark = pytest.mark.slow
 
 def test_finetune_chain_and_sampler_knob_workflow(tmp_path):
     repo = copy_repo(tmp_path / "repo")
-    edit_params(repo, lambda p: tiny_params(p, seeds=[0, 1]))
+    def two_seeds_where_compared(p):          # the sampler comparison needs 2 seeds; the static and 2D stages one
+        tiny_params(p, seeds=[0, 1])
+        p["train_static"]["seeds"] = p["ablate2d"]["seeds"] = [0]
+    edit_params(repo, two_seeds_where_compared)
     first = dvc(repo, "repro", "eval_finetune")
     stages = set(ran_stages(first.stdout))
     assert {"weightmap_mse@0", "weightmap_mse@1", "weightmap_delta@0", "weightmap_delta@1", "finetune_uniform@dnerf-0",
@@ -61,3 +74,43 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path):
 
     edit_params(repo, lambda p: p["finetune"]["delta"].update(mix=0.8))
     assert stale_stages(repo, "eval_finetune") == {"finetune_delta@tnerf-0", "finetune_delta@tnerf-1"}
+
+    # ------------------------------------------------------------------ the rest of the pipeline and the report
+    everything = dvc(repo, "repro")
+    assert {"table2d", "eval_static", "report"} <= set(ran_stages(everything.stdout))
+    assert dvc(repo, "status", "--json").stdout.strip() in ("{}", "")
+    report = (repo / "reports/report.md").read_text()
+    for link in re.findall(r"\]\((figures/[^)]+)\)", report):
+        path = repo / "reports" / link
+        assert path.is_file(), link
+        img = iio.imread(path, index=0 if path.suffix == ".gif" else None)
+        assert img.ndim == 3 and min(img.shape[:2]) >= 16 and img[..., :3].std() > 1, link
+    # the numbers of the report's tables are the files' numbers
+    static = pd.read_csv(repo / "reports/tables/static.csv")
+    for row in static.to_dict("records"):
+        runs = [json.loads((repo / f"metrics/static/{row['name']}-0.json").read_text())]
+        assert row["psnr"] == pytest.approx(runs[0]["psnr"], abs=1e-4)
+        assert f"| {row['name']} | {row['field']} | {row['point_sampler']} | 1 | {row['psnr']:.2f} |" in report
+    l4 = TABLE1["l4"]
+    assert "79.70 | 31.57" in report and f"{l4.psnr_report:.2f} | {l4.psnr:.2f}" == "79.70 | 31.57"
+    # a presentation knob reruns the report only
+    edit_params(repo, lambda p: p["report"].update(dpi=80))
+    only = dvc(repo, "repro")
+    assert ran_stages(only.stdout) == ["report"], only.stdout
+
+    # ------------------------------------------------------------------ the cache restores, nothing retrains
+    t0 = time.perf_counter()
+    again = dvc(repo, "repro")
+    print(f"a second dvc repro of the whole tiny pipeline: {time.perf_counter() - t0:.1f} s")
+    assert ran_stages(again.stdout) == []
+    logs = repo / "logs/train_static/nerf3d-0"
+    before = {p: p.read_bytes() for p in logs.rglob("*") if p.is_file()}
+    model = repo / "runs/train_static/nerf3d-0/model.pt"
+    content = model.read_bytes()
+    shutil.rmtree(repo / "runs/train_static/nerf3d-0")
+    shutil.rmtree(logs)
+    dvc(repo, "checkout")
+    assert model.read_bytes() == content
+    third = dvc(repo, "repro")
+    assert ran_stages(third.stdout) == []
+    assert {p: p.read_bytes() for p in logs.rglob("*") if p.is_file()} == before       # no training log line

@@ -1,0 +1,80 @@
+"""Which training regime of the 2D fit brings our Table 1 closest to the report's: every regime fits the eight rows
+(one seed) and is scored against the report's values in standard PSNR by the mean absolute row difference and
+the Spearman rank correlation. The report says only "the picture in Fig. 1a for 40 epochs". Asserts nothing.
+
+    python -m bench.table1_regimes [--regimes default 64px full_batch ...] [--json bench/results/table1_regimes.json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from nerfpipe.config import load_params, load_section, member_names
+from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
+from nerfpipe.fit2d import fit_image
+from nerfpipe.images import load_source_image
+from nerfpipe.reference import TABLE1
+from nerfpipe.runtime import configure_runtime, pick_device
+
+# name: (image, size, batch_size or 0 for the whole image per step, lr, lr_final)
+REGIMES = {
+    "default": ("astronaut", 128, 1024, 1e-3, 1e-4),
+    "64px": ("astronaut", 64, 1024, 1e-3, 1e-4),
+    "64px_full_batch": ("astronaut", 64, 0, 1e-3, 1e-4),
+    "full_batch": ("astronaut", 128, 0, 1e-3, 1e-4),
+    "batch4096": ("astronaut", 128, 4096, 1e-3, 1e-4),
+    "lr1e-4": ("astronaut", 128, 1024, 1e-4, 1e-5),
+    "64px_lr1e-4": ("astronaut", 64, 1024, 1e-4, 1e-5),
+}
+
+
+def spearman(a, b) -> float:
+    ra, rb = np.argsort(np.argsort(a)), np.argsort(np.argsort(b))
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def run(regime: str, configs: dict, train: Fit2DTrainConfig) -> dict:
+    image, size, batch, lr, lr_final = REGIMES[regime]
+    img = load_source_image(image, size)
+    cfg = replace(train, batch_size=batch or size * size, lr=lr, lr_final=lr_final)
+    rows = {}
+    for name, model in configs.items():
+        r = fit_image(img, model, cfg, seed=0, device=pick_device(), progress=False)
+        rows[name] = {"psnr": r.psnr, "train_seconds": r.train_seconds, "steps": r.steps}
+    names = [n for n in configs if n in TABLE1]
+    ours = np.array([rows[n]["psnr"] for n in names])
+    theirs = np.array([TABLE1[n].psnr for n in names])
+    return {"regime": regime, "image": image, "size": size, "batch_size": cfg.batch_size, "lr": lr,
+            "epochs": cfg.epochs, "mae_db": float(np.mean(np.abs(ours - theirs))), "spearman": spearman(ours, theirs),
+            "no_pe_drop_db": rows["l4"]["psnr"] - rows["nope"]["psnr"] if {"l4", "nope"} <= set(rows) else None,
+            "seconds": sum(r["train_seconds"] for r in rows.values()), "rows": rows}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--regimes", nargs="+", default=list(REGIMES), choices=list(REGIMES))
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    configure_runtime()
+    params = load_params()
+    configs = {n: load_section(Fit2DModelConfig, f"ablate2d.configs.{n}", params)
+               for n in member_names("ablate2d.configs", params)}
+    train = load_section(Fit2DTrainConfig, "ablate2d.train", params)
+    out = []
+    print(f"{'regime':<16} {'image':<10} {'px':>4} {'batch':>6} {'lr':>7} {'MAE dB':>7} {'rank r':>7} "
+          f"{'no-PE drop':>10} {'seconds':>8}   (the report: no-PE drop 7.35 dB)", flush=True)
+    for regime in args.regimes:
+        r = run(regime, configs, train)
+        out.append(r)
+        print(f"{regime:<16} {r['image']:<10} {r['size']:>4} {r['batch_size']:>6} {r['lr']:>7.0e} {r['mae_db']:>7.2f} "
+              f"{r['spearman']:>7.2f} {r['no_pe_drop_db']:>10.2f} {r['seconds']:>8.0f}", flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

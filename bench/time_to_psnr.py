@@ -1,0 +1,134 @@
+"""Time-to-PSNR on the real data at full size (400x400): train one model for a wall-clock budget and score it on
+a fixed subset of the test views at regular steps, then on every test view at the end.
+
+    python -m bench.time_to_psnr lego                 # nerf_synthetic/lego, nerf5d, scored on its 200 test views
+    python -m bench.time_to_psnr dnerf_lego tnerf     # dnerf/lego (val frames as test), T-NeRF
+    python -m bench.time_to_psnr dnerf_lego dnerf     # ... D-NeRF
+    [--minutes 20] [--probe-views 8] [--evals 20] [--resolution 400] [--out bench/results/time_to_psnr.json]
+
+The field and training knobs are the default params.yaml's (train_static / pretrain sections); the number of steps
+is set so that training takes about --minutes (from a 150-step probe of this machine's step time), so the learning
+rate decays over the whole budget. Prints minutes to 20 / 25 / 28 dB on the probe views, PSNR / SSIM on all test
+views at the end and seconds to render one view. Asserts nothing.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from nerfpipe import metrics
+from nerfpipe.config import load_params
+from nerfpipe.config.nerf import NeRFTrainConfig, member_run
+from nerfpipe.config.nerf import TRAINING_GROUPS
+from nerfpipe.data import load_scene
+from nerfpipe.evaluate import evaluate_run
+from nerfpipe.model import render_views
+from nerfpipe.runtime import pick_device
+from nerfpipe.train import StepContext, train_nerf
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
+SCENES = {"lego": ("nerf_synthetic/lego", "static", "test", ("nerf5d",)),
+          "dnerf_lego": ("dnerf/lego", "dynamic", "val", ("tnerf", "dnerf"))}
+LEVELS = (20.0, 25.0, 28.0)
+
+
+class ProbeEval:
+    """Scores the model on a few test views every ``every`` steps (not training time)."""
+    counts_as_training = False
+
+    def __init__(self, test, every: int, device, precision: str, chunk: int):
+        self.test, self.every, self.device, self.precision, self.chunk = test, every, device, precision, chunk
+        self.curve: list[dict] = []
+
+    def due(self, step: int) -> bool:
+        return step % self.every == 0
+
+    def __call__(self, ctx: StepContext) -> None:
+        views = render_views(ctx.model, self.test, self.device, precision=self.precision, chunk=self.chunk)
+        psnr = float(np.mean([metrics.psnr(p, g) for p, g in zip(views["rgb"], self.test.images)]))
+        self.curve.append({"step": ctx.step, "train_seconds": ctx.train_seconds, "psnr": psnr})
+        print(f"  step {ctx.step}: {ctx.train_seconds / 60:.1f} min, {psnr:.2f} dB on {len(self.test)} test views",
+              flush=True)
+
+    def state(self) -> dict:
+        return {}
+
+    def restore(self, state: dict) -> None:
+        pass
+
+
+def minutes_to(curve: list[dict], level: float) -> float:
+    for point in curve:
+        if point["psnr"] >= level:
+            return point["train_seconds"] / 60
+    return math.nan
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scene", choices=list(SCENES))
+    ap.add_argument("model", nargs="?", help="a member of the scene's training stage (default: its first)")
+    ap.add_argument("--minutes", type=float, default=20.0)
+    ap.add_argument("--resolution", type=int, default=400)
+    ap.add_argument("--probe-views", type=int, default=8)
+    ap.add_argument("--evals", type=int, default=20, help="probe evaluations over the budget")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default=str(REPO / "bench/results/time_to_psnr.json"))
+    args = ap.parse_args()
+    folder, group, test_split, models = SCENES[args.scene]
+    model_name = args.model or models[0]
+    g = TRAINING_GROUPS[group]
+    params = load_params(REPO / "params.yaml")
+    member = member_run(params, g.stage, g.members, model_name, g.data_key, g.families)
+    root = SHARED / folder
+    dynamic = member.field.dynamic
+    load = dict(resolution=args.resolution, white_background=True, require_time=dynamic, load_masks=False)
+    train = load_scene(root, "train", **load)
+    val = load_scene(root, "val", max_frames=member.train.eval_views, **load)
+    test = load_scene(root, "test", test_split=test_split, **load)
+    spread = list(range(0, len(test), max(len(test) // args.probe_views, 1)))[:args.probe_views]
+    probe = load_scene(root, "test", test_split=test_split, indices=spread, **load)
+    device = pick_device()
+
+    with tempfile.TemporaryDirectory() as work:
+        short = dataclasses.replace(member.train, steps=150, eval_every=10 ** 9, checkpoint_every=10 ** 9)
+        ms = train_nerf(member.field, short, train, val, Path(work) / "probe", seed=args.seed, device=device,
+                        progress=False).ms_per_step
+        steps = int(args.minutes * 60e3 / ms)
+        every = max(steps // args.evals, 1)
+        cfg: NeRFTrainConfig = dataclasses.replace(member.train, steps=steps, eval_every=steps,
+                                                   checkpoint_every=steps)
+        print(f"{args.scene} {model_name}: {ms:.1f} ms/step in the probe -> {steps} steps for {args.minutes:g} min",
+              flush=True)
+        hook = ProbeEval(probe, every, device, cfg.precision, cfg.chunk)
+        summary = train_nerf(member.field, cfg, train, val, Path(work) / "run", seed=args.seed, device=device,
+                             hooks=(hook,), progress=False)
+        t0 = time.perf_counter()
+        scores, _ = evaluate_run(Path(work) / "run", test, device, precision=cfg.precision, chunk=cfg.chunk)
+        eval_seconds = time.perf_counter() - t0
+    result = {"scene": args.scene, "model": model_name, "resolution": args.resolution, "steps": steps,
+              "ms_per_step": summary.ms_per_step, "train_minutes": summary.train_seconds / 60,
+              "test_views": len(test), "psnr": scores["psnr"], "ssim": scores["ssim"],
+              "render_seconds_per_view": scores["render_seconds_per_view"], "eval_seconds": eval_seconds,
+              "samples_per_ray": summary.samples_per_ray, "params": scores["params"],
+              "peak_rss_mb": summary.peak_rss_mb, "probe_views": len(probe), "curve": hook.curve,
+              **{f"minutes_to_{int(level)}db": minutes_to(hook.curve, level) for level in LEVELS}}
+    print(json.dumps({k: v for k, v in result.items() if k != "curve"}, indent=1))
+    out = Path(args.out)
+    rows = json.loads(out.read_text()) if out.is_file() else []
+    rows = [r for r in rows if (r["scene"], r["model"]) != (args.scene, model_name)] + [result]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()

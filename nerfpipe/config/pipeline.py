@@ -1,0 +1,123 @@
+"""Every section of params.yaml checked at once, and how the sections fit together, before any stage runs.
+
+Each stage also checks its own params before it reads any data; this check (stage ``check_params``, which every
+stage depends on) adds what no single stage can see: a fine-tuning run or a weight map naming a model that is not
+pretrained, fine-tuning seeds that were not pretrained, a delta map from a model without a deformation, a stability
+probe of a member that does not exist. So a typo in the last section stops ``dvc repro`` before the first training.
+"""
+from __future__ import annotations
+
+from typing import Mapping
+
+from nerfpipe.config.core import ConfigError, load_list, load_section, member_names, section
+from nerfpipe.config.finetune import (FINETUNE_SAMPLERS, SAMPLER_KNOBS, SAMPLER_RUNS, DeltaMapConfig,
+                                      EvalFinetuneConfig, FinetuneEvalConfig, FinetuneTrainConfig, MSEMapConfig,
+                                      eval_steps)
+from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig, ImageDataConfig
+from nerfpipe.config.nerf import (TRAINING_GROUPS, CapacityConfig, FieldConfig, StabilityConfig, candidate_field,
+                                  group_eval, is_auto, member_run)
+from nerfpipe.config.report import ReportConfig
+from nerfpipe.config.scenes import DynamicSceneConfig, StaticSceneConfig
+
+
+SECTIONS = ("data", "ablate2d", "train_static", "eval_static", "pretrain", "eval_pretrain", "weightmaps", "finetune",
+            "eval_finetune", "stability", "capacity", "report")
+
+
+def _only(params: Mapping, key: str, allowed: tuple[str, ...]) -> None:
+    """A section read key by key: no key beyond ``allowed`` (a misspelt knob would silently keep its default)."""
+    node = section(params, key)
+    if not isinstance(node, Mapping):
+        raise ConfigError(f"{key}: got {node!r}, expected a mapping with keys {', '.join(allowed)}")
+    extra = [k for k in node if k not in allowed]
+    if extra:
+        raise ConfigError(f"{key}.{extra[0]}: unknown key; allowed keys: {', '.join(allowed)}")
+
+
+def _subset(names: tuple, allowed: tuple, key: str, what: str) -> None:
+    for i, name in enumerate(names):
+        if name not in allowed:
+            raise ConfigError(f"{key}[{i}]: {name!r} is not {what}; defined: {', '.join(map(str, allowed))}")
+
+
+def check_all(params: Mapping) -> list[str]:
+    """Build every config of every stage strictly and check the references between sections; returns the
+    sections checked. Raises the first ConfigError."""
+    unknown = [k for k in params if k not in SECTIONS]
+    if unknown:
+        raise ConfigError(f"params.yaml: unknown section {unknown[0]!r}; allowed: {', '.join(SECTIONS)}")
+    _only(params, "data", ("image", "image_size", "static", "dynamic"))
+    _only(params, "ablate2d", ("seeds", "train", "configs"))
+    _only(params, "train_static", ("seeds", "train", "defaults", "variants"))
+    _only(params, "pretrain", ("seeds", "train", "defaults", "models"))
+    _only(params, "weightmaps", ("mse", "delta"))
+    _only(params, "finetune", ("seeds", "eval_at", "train", "eval", *FINETUNE_SAMPLERS))
+    for sampler in FINETUNE_SAMPLERS:
+        _only(params, f"finetune.{sampler}", ("models", *SAMPLER_KNOBS[sampler]))
+    _only(params, "stability", ("steps", "seed", "collapse_opacity", "stall_db", "lr_scales", "static", "dynamic"))
+    load_section(ImageDataConfig, "data", params, keys=("image", "image_size"))
+    load_section(StaticSceneConfig, "data.static", params)
+    load_section(DynamicSceneConfig, "data.dynamic", params)
+
+    load_list("ablate2d.seeds", params)
+    load_section(Fit2DTrainConfig, "ablate2d.train", params)
+    for name in member_names("ablate2d.configs", params):
+        load_section(Fit2DModelConfig, f"ablate2d.configs.{name}", params)
+
+    members = {}      # stage -> member -> its field (an auto member: the sized member's, the kind it will have)
+    for (group, g), eval_key in zip(TRAINING_GROUPS.items(), ("eval_static", "eval_pretrain")):
+        runs = {n: member_run(params, g.stage, g.members, n, g.data_key, g.families).field
+                for n in member_names(f"{g.stage}.{g.members}", params)}
+        group_eval(params, g.stage, g.members, eval_key, g.data_key)
+        sized = _check_capacity_group(params, group, runs)
+        members[g.stage] = {n: sized if f is None else f for n, f in runs.items()}
+
+    pretrained = tuple(members["pretrain"])
+    pretrain_seeds = load_list("pretrain.seeds", params)
+    for kind, cls in (("mse", MSEMapConfig), ("delta", DeltaMapConfig)):
+        cfg = load_section(cls, f"weightmaps.{kind}", params)
+        _subset((cfg.model,), pretrained, f"weightmaps.{kind}.model", "a pretrained model (pretrain.models)")
+        if kind == "delta" and members["pretrain"][cfg.model].field != "dnerf":
+            raise ConfigError(f"weightmaps.delta.model: {cfg.model!r} is a "
+                              f"{members['pretrain'][cfg.model].field!r} field without a deformation; name a "
+                              f"dnerf model")
+
+    seeds = load_list("finetune.seeds", params)
+    _subset(seeds, pretrain_seeds, "finetune.seeds", "a pretrained seed (pretrain.seeds)")
+    eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
+    load_section(FinetuneTrainConfig, "finetune.train", params)
+    load_section(FinetuneEvalConfig, "finetune.eval", params)
+    for sampler in FINETUNE_SAMPLERS:
+        models = load_list(f"finetune.{sampler}.models", params, str, allow_empty=True)
+        _subset(models, pretrained, f"finetune.{sampler}.models", "a pretrained model (pretrain.models)")
+        load_section(SAMPLER_RUNS[sampler], f"finetune.{sampler}", params, keys=SAMPLER_KNOBS[sampler])
+    load_section(EvalFinetuneConfig, "eval_finetune", params)
+
+    load_section(StabilityConfig, "stability", params, keys=("steps", "seed", "collapse_opacity", "stall_db"))
+    for i, scale in enumerate(load_list("stability.lr_scales", params, float)):
+        if not scale > 0:
+            raise ConfigError(f"stability.lr_scales[{i}]: got {scale!r}, allowed: > 0 (a multiple of the learning rate)")
+    for group, g in TRAINING_GROUPS.items():
+        probed = load_list(f"stability.{group}", params, str, allow_empty=True)
+        _subset(probed, tuple(members[g.stage]), f"stability.{group}", f"a member of {g.stage}.{g.members}")
+        for i, name in enumerate(probed):
+            if is_auto(section(params, f"{g.stage}.{g.members}.{name}")):
+                raise ConfigError(f"stability.{group}[{i}]: {name!r} is `model: auto`; a stability probe needs a "
+                                  f"member with a field of its own")
+    _only(params, "capacity", ("steps", "seed", "tolerance_db", *TRAINING_GROUPS))
+    load_section(CapacityConfig, "capacity", params, keys=("steps", "seed", "tolerance_db"))
+    load_section(ReportConfig, "report", params)
+    return list(params)
+
+
+def _check_capacity_group(params: Mapping, group: str, fields: Mapping) -> FieldConfig:
+    """``capacity.<group>``: the sized member exists and has a field of its own; every candidate builds. Returns
+    the sized member's field (what an auto member of the group will be, up to sizes)."""
+    key = f"capacity.{group}"
+    g = TRAINING_GROUPS[group]
+    _only(params, key, ("member", "candidates"))
+    member = section(params, f"{key}.member")
+    _subset((member,), tuple(fields), f"{key}.member", f"a member of {g.stage}.{g.members}")
+    for name in member_names(f"{key}.candidates", params):
+        candidate_field(params, group, name)
+    return fields[member]

@@ -1,0 +1,30 @@
+"""Stage check_params: every section of params.yaml and the references between them (a fine-tuning run of a model
+that is not pretrained, a delta map from a model without a deformation, ...), before any other stage runs. Every
+stage depends on its output, whose content never changes, so passing this check reruns nothing."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from nerfpipe.cli import stage_main
+from nerfpipe.config.pipeline import check_all
+
+OUT = Path("data/params.ok")
+
+
+def parser() -> argparse.ArgumentParser:
+    return argparse.ArgumentParser(description=__doc__)
+
+
+def configure(params, args) -> list[str]:
+    return check_all(params)
+
+
+def run(sections: list[str], args) -> None:
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text("params.yaml checked\n")
+    print(f"check_params: {len(sections)} sections of params.yaml are consistent")
+
+
+if __name__ == "__main__":
+    stage_main(parser, configure, run)

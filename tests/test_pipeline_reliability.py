@@ -1,0 +1,87 @@
+"""Reliability end to end through `dvc repro`: a training stage SIGKILLed once it has a checkpoint resumes to the
+same numbers as an uninterrupted run (static, dynamic, fine-tuning), and a bad param stops the pipeline at
+check_params, before any training. (Cache restore after a whole run: tests/test_pipeline_full.py.)"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+
+from tests.pipeline_utils import copy_repo, dvc, edit_params, env_for, ran_stages, tiny_params
+
+pytestmark = pytest.mark.slow
+
+SCORES = ("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static")
+
+
+def _longer(p):
+    """Tiny params, with training long enough to be killed after its first checkpoint."""
+    tiny_params(p)
+    for stage in ("train_static", "pretrain"):
+        p[stage]["train"].update(steps=60, checkpoint_every=4, eval_every=30)
+    p["finetune"]["eval_at"] = [3.0, 10.0]                          # 180 and 600 steps after 60 of pretraining
+    p["finetune"]["train"].update(checkpoint_every=10, log_every=10)
+
+
+def _kill_after_checkpoint(repo, target, checkpoint):
+    """Start `dvc repro target`, SIGKILL its whole process group as soon as ``checkpoint`` exists."""
+    proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro", target], cwd=repo, env=env_for(repo),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 300
+    while not checkpoint.is_file():                               # poll the output, no fixed wait
+        assert proc.poll() is None, f"{target} ended before writing {checkpoint}"
+        assert time.monotonic() < deadline, f"no checkpoint {checkpoint} after 300 s"
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    return torch.load(checkpoint, weights_only=False)["step"]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The same params run without interruption: what the killed runs must reproduce."""
+    repo = copy_repo(tmp_path_factory.mktemp("reference") / "repo")
+    edit_params(repo, _longer)
+    dvc(repo, "repro", "train_static@nerf3d-0", "pretrain@dnerf-0", "finetune_mse@dnerf-0")
+    return repo
+
+
+@pytest.mark.parametrize("stage, run, checkpoint", [
+    ("train_static@nerf3d-0", "runs/train_static/nerf3d-0", "checkpoints/train_static/nerf3d-0/checkpoint.pt"),
+    ("pretrain@dnerf-0", "runs/pretrain/dnerf-0", "checkpoints/pretrain/dnerf-0/checkpoint.pt"),
+    ("finetune_mse@dnerf-0", "runs/finetune/dnerf-mse-0", "checkpoints/finetune/dnerf-mse-0/checkpoint.pt"),
+])
+def test_a_sigkilled_training_stage_resumes_to_the_uninterrupted_result(tmp_path, reference, stage, run, checkpoint):
+    repo = copy_repo(tmp_path / "repo")
+    edit_params(repo, _longer)
+    if stage.startswith("finetune"):
+        dvc(repo, "repro", "pretrain@dnerf-0", "weightmap_mse@0")     # the fine-tuning run's inputs, uninterrupted
+    killed_at = _kill_after_checkpoint(repo, stage, repo / checkpoint)
+    resumed = dvc(repo, "repro", stage)
+    assert f"resuming from {checkpoint} at step {killed_at}" in resumed.stdout
+    ours, theirs = (json.loads((r / run / "summary.json").read_text()) for r in (repo, reference))
+    # an uninterrupted run starts where it starts (0; a fine-tuning run at the end of its pretraining)
+    assert ours["resumed_from"] == killed_at > theirs["start_step"] == theirs["resumed_from"]
+    assert ours["final_val_psnr"] == pytest.approx(theirs["final_val_psnr"], abs=1e-6)
+    a, b = (torch.load(r / run / "model.pt", weights_only=False)["model"]["coarse"] for r in (repo, reference))
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    if stage.startswith("finetune"):
+        mine, ref = (json.loads((r / "metrics/finetune/dnerf-mse-0.json").read_text()) for r in (repo, reference))
+        for step in ref["steps"]:
+            for key in SCORES:
+                assert mine["steps"][step][key] == pytest.approx(ref["steps"][step][key], abs=1e-6), (step, key)
+
+
+def test_a_bad_param_stops_dvc_repro_before_any_training(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    edit_params(repo, lambda p: (tiny_params(p), p["finetune"]["mse"].update(models=["xnerf"])))
+    res = dvc(repo, "repro", check=False)
+    assert res.returncode != 0
+    assert ran_stages(res.stdout, with_check=True) == ["check_params"]
+    assert ("stage check_params: error: finetune.mse.models[0]: 'xnerf' is not a pretrained model (pretrain.models); "
+            "defined: tnerf, dnerf") in res.stderr + res.stdout
+    assert not (repo / "runs").exists()
