@@ -224,7 +224,6 @@ stages:
       - train_static.variants.${capacity.static.member}
       - data.static.resolution
       - data.static.white_background
-      - data.static.test_split
     deps:
       - stages/capacity.py
       - nerfpipe/__init__.py
@@ -276,7 +275,6 @@ stages:
       - pretrain.models.${capacity.dynamic.member}
       - data.dynamic.resolution
       - data.dynamic.white_background
-      - data.dynamic.test_split
     deps:
       - stages/capacity.py
       - nerfpipe/__init__.py

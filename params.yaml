@@ -187,8 +187,9 @@ stability:                  # where methods fail: short runs with the learning r
   collapse_opacity: 0.01    # mean held-out opacity below this: collapsed (renders the background only)
   stall_db: 1.0             # less than this above the background's PSNR: stalled
 
-capacity:                   # right-sizing: every candidate trains `steps` steps on its scene and is scored on the test
-                            # views; the choice is the one with the fewest parameters within tolerance_db of the best.
+capacity:                   # right-sizing: every candidate trains `steps` steps on its scene and is scored on the
+                            # validation views (never the test views); the choice is the one with the fewest
+                            # parameters within tolerance_db of the best.
                             # A training member `{model: auto}` trains that choice (runs/capacity/members/).
   steps: 400
   seed: 0

@@ -2,6 +2,8 @@
 
     python -m bench.real_data lego --steps 12000 --resolution 200 --lr 4e-3 --n-coarse 128   # static nerf5d
     python -m bench.real_data dnerf_lego --steps 2500 --resolution 100   # dnerf/lego (val as test), T-NeRF and D-NeRF
+    python -m bench.real_data dnerf_lego_finetune --steps 1000 --resolution 100 --n-coarse 96 --lr 4e-3 --max-views 0
+        # ... pretrained, then fine-tuned with the uniform / mse / delta samplers (2 seeds; the report's comparisons)
 
 It edits a copy's params.yaml exactly as a user would (data.static/dynamic.source pointing at the real scene),
 runs `dvc repro` of the evaluation stage, and prints the metrics JSON (and where the copy is). Asserts nothing.
@@ -26,7 +28,7 @@ SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "data
 def profile(name: str, args) -> tuple[dict, list[str]]:
     field = dict(depth=args.depth, width=args.width, skips=[], xyz_freqs=10, dir_freqs=4,
                  n_coarse=args.n_coarse, n_fine=0 if args.sampler == "occupancy" else args.n_fine,
-                 sampler=args.sampler)
+                 point_sampler=args.sampler)
     train = dict(steps=args.steps, batch_rays=args.batch_rays, lr=args.lr, lr_final=args.lr / 10, precision="bf16",
                  eval_every=max(args.steps // 6, 1), eval_views=2, checkpoint_every=max(args.steps // 10, 1))
     ev = dict(max_views=args.max_views, gif_frames=24, gif_resolution=min(args.resolution, 100))
@@ -43,12 +45,21 @@ def profile(name: str, args) -> tuple[dict, list[str]]:
                                      "dnerf": {"field": "dnerf", **field, "time_freqs": 10, "deform_depth": args.depth,
                                                "deform_width": 64}},
                  "eval_pretrain": ev}, ["eval_pretrain"])
-    raise SystemExit(f"unknown profile {name!r}; allowed: lego, dnerf_lego")
+    if name == "dnerf_lego_finetune":       # the report's two sampler comparisons on the real scene
+        overrides, _ = profile("dnerf_lego", args)
+        seeds = list(range(args.seeds))
+        return ({**overrides, "pretrain.seeds": seeds,
+                 # no model is `auto` here: one capacity candidate per group keeps the sizing stages out of the way
+                 "capacity.static.candidates": {"default": {}}, "capacity.dynamic.candidates": {"default": {}}, "finetune.seeds": seeds,
+                 "finetune.eval_at": args.eval_at, "finetune.eval": {"precision": "bf16", "chunk": 8192,
+                                                                     "max_views": args.max_views}},
+                ["eval_finetune"])
+    raise SystemExit(f"unknown profile {name!r}; allowed: lego, dnerf_lego, dnerf_lego_finetune")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("profile", choices=["lego", "dnerf_lego"])
+    ap.add_argument("profile", choices=["lego", "dnerf_lego", "dnerf_lego_finetune"])
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--resolution", type=int, default=200)
     ap.add_argument("--depth", type=int, default=4)
@@ -60,6 +71,9 @@ def main() -> None:
     ap.add_argument("--sampler", choices=["hierarchical", "occupancy"], default="occupancy",
                     help="occupancy: n_coarse samples over the scene box, empty cells skipped; n_fine is ignored")
     ap.add_argument("--max-views", type=int, default=25, help="test views to score (0 = all)")
+    ap.add_argument("--seeds", type=int, default=2, help="dnerf_lego_finetune: pretrained and fine-tuned seeds")
+    ap.add_argument("--eval-at", type=float, nargs="+", default=[1.4, 1.7, 2.0],
+                    help="dnerf_lego_finetune: evaluation steps as multiples of --steps")
     ap.add_argument("--workdir", default=None, help="keep the copy here instead of a temporary folder")
     args = ap.parse_args()
     if not SHARED.is_dir():
@@ -80,7 +94,7 @@ def main() -> None:
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "dvc", "repro", *targets], cwd=work, env=env, check=True)
     wall = time.perf_counter() - t0
-    stage = "static" if args.profile == "lego" else "pretrain"
+    stage = {"lego": "static", "dnerf_lego": "pretrain", "dnerf_lego_finetune": "finetune"}[args.profile]
     out = {p.stem: json.loads(p.read_text()) for p in sorted((work / "metrics" / stage).glob("*.json"))}
     print(json.dumps({"profile": args.profile, "args": vars(args), "wall_seconds": wall, "metrics": out}, indent=2))
     print(f"outputs in {work}")

@@ -1,5 +1,5 @@
 """Right-sizing ("model no more than a scene needs"): candidate model sizes trained for one short budget, and the
-one with the fewest parameters whose test PSNR is within ``capacity.tolerance_db`` of the best.
+one with the fewest parameters whose validation PSNR is within ``capacity.tolerance_db`` of the best.
 
 A training member ``{model: auto}`` trains that choice. Every training run depends on its own member file
 ``runs/capacity/members/<stage>/<member>.json``, written by ``capacity_choice`` for every member: the chosen field
@@ -75,7 +75,7 @@ def chosen_field(stage: str, member: str, root: str | Path = ".") -> tuple[Field
 
 
 def candidate_record(group: str, candidate: str, field: FieldConfig, scores: Mapping, summary, steps: int) -> dict:
-    """The metrics file of one candidate: scores on the test views, size, speed and the field it trained."""
+    """The metrics file of one candidate: scores on the validation views, size, speed and the field it trained."""
     keep = ("psnr", "ssim", "params", "render_seconds_per_view", "eval_peak_rss_mb")
     return {"group": group, "candidate": candidate, **{k: scores[k] for k in keep if k in scores},
             "train_seconds": summary.train_seconds, "ms_per_step": summary.ms_per_step,

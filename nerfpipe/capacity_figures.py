@@ -1,4 +1,4 @@
-"""The right-sizing chart: each scene's candidates, test PSNR against training seconds and against parameters."""
+"""The right-sizing chart: each scene's candidates, validation PSNR against training seconds and against parameters."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -26,7 +26,7 @@ def plot_capacity(table: pd.DataFrame, tolerance_db: float, out: str | Path) -> 
                 ax.annotate(r["candidate"], (r[x], r["psnr"]), fontsize=7, xytext=(4, 3), textcoords="offset points")
             ax.set_xscale("log")
             ax.set_xlabel(f"{label} (log scale)")
-            ax.set_ylabel("test PSNR (dB)")
+            ax.set_ylabel("validation PSNR (dB)")
             ax.set_title(f"{group} scene: PSNR against {label}", fontsize=9)
             ax.grid(alpha=0.3, which="both")
             ax.legend(fontsize=7, loc="lower right")

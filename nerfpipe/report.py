@@ -420,7 +420,7 @@ def capacity_section(inp: Inputs) -> list[str]:
         return []
     out = ["## 7. Right-sizing: no bigger a model than a scene needs", "",
            f"Every candidate size trained {int(t['steps'].iloc[0])} steps from the same seed (`capacity` stages) and "
-           f"was scored on the test views. The choice is the candidate with the fewest parameters whose PSNR is "
+           f"was scored on all validation views (model selection never sees the test views). The choice is the candidate with the fewest parameters whose PSNR is "
            f"within the tolerance of the best; a training member `{{model: auto}}` trains it.", "",
            markdown_table(t, ["group", "candidate", "chosen", "params", "psnr", "ssim", "train_seconds",
                               "ms_per_step", "samples_per_ray", "render_seconds_per_view"],

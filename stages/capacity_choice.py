@@ -1,4 +1,4 @@
-"""Stage capacity_choice: per scene, the candidate with the fewest parameters whose test PSNR is within
+"""Stage capacity_choice: per scene, the candidate with the fewest parameters whose validation PSNR is within
 capacity.tolerance_db of the best: runs/capacity/<group>.json, one member file per training member
 (runs/capacity/members/<stage>/<member>.json: the choice for `model: auto` members, a constant marker for the
 others), the table reports/tables/capacity.csv and the chart reports/figures/capacity/capacity.png."""

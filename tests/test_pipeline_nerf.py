@@ -45,7 +45,7 @@ def test_nerf_pipeline_resume_granular_params_and_cache(tmp_path):
 
     full = dvc(repo, "repro", "eval_static", "eval_pretrain")
     assert "resuming from checkpoints/train_static/nerf5d-0/checkpoint.pt at step 4" in full.stdout
-    assert set(ran_stages(full.stdout)) >= {"make_dynamic_scene", "train_static@nerf5d-0", "train_static@nerf3d-0",
+    assert set(ran_stages(full.stdout)) >= {"train_static@nerf5d-0", "train_static@nerf3d-0",
                                             "train_static@nerf5d_nope-0", "eval_static", "pretrain@tnerf-0",
                                             "pretrain@dnerf-0", "eval_pretrain"}
     assert not (repo / "checkpoints").exists()          # resume scratch is dropped once a run has its outputs

@@ -38,13 +38,16 @@ def test_run_cache_through_a_local_remote(tmp_path):
 
     b = tmp_path / "b"
     subprocess.run(["git", "clone", "-q", str(a), str(b)], check=True)
-    dvc(b, "pull", "--run-cache", "--with-deps", "eval_pretrain")   # what this clone's dvc.lock has
+    # the whole run-cache with the objects it names; --allow-missing: this tiny dvc.lock has no entry for the
+    # stages that were never run (a full run's lock has them all, and plain `dvc pull --run-cache` does)
+    dvc(b, "pull", "--run-cache", "--allow-missing")
     again = dvc(b, "repro", "eval_pretrain")
     assert ran_stages(again.stdout) == [] and "Data and pipelines are up to date" in again.stdout
     assert _metrics(b) == _metrics_at_head(a, tmp_path)
     # the clone's dvc.lock knows lr 4e-3; lr 2e-3 ran elsewhere: its training comes back from the run-cache
     edit_params(b, lambda p: p["pretrain"]["train"].update(lr=2e-3))
-    restored = dvc(b, "repro", "eval_pretrain")
+    # `--pull`: the run-cache entry names outputs that this clone's cache lacks; DVC fetches them from the remote
+    restored = dvc(b, "repro", "--pull", "eval_pretrain")
     assert "Stage 'pretrain@tnerf-0' is cached - skipping run, checking out outputs" in restored.stdout
     assert "pretrain@tnerf-0" not in ran_stages(restored.stdout)
     assert (b / "runs/pretrain/tnerf-0/model.pt").is_file()
@@ -89,9 +92,9 @@ def test_a_named_sweep_runs_as_queued_experiments_and_travels_by_exp_push_and_pu
     dvc(other, "exp", "pull", "origin", *names)
     there = experiment_rows(json.loads(dvc(other, "exp", "show", "--json").stdout),
                             load_sweep("tiny_mix", repo / "sweeps.yaml"))
-    assert sorted(there["tnerf-delta.psnr"]) == sorted(table["tnerf-delta.psnr"])
+    assert sorted(there["tnerf-delta.psnr"]) == pytest.approx(sorted(table["tnerf-delta.psnr"]), abs=1e-4)  # table: 4 dp
     dvc(other, "exp", "apply", names[1])
-    dvc(other, "pull")
+    dvc(other, "pull", "--allow-missing")                       # the sweep's lock holds only eval_finetune's chain
     assert json.loads((other / "metrics/finetune/tnerf-delta-0.json").read_text())["psnr"] == pytest.approx(
         table["tnerf-delta.psnr"].iloc[1], abs=1e-4)
     assert (other / "runs/finetune/tnerf-delta-0/model.pt").is_file()      # outputs came from the DVC remote
