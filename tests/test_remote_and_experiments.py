@@ -93,8 +93,11 @@ def test_a_named_sweep_runs_as_queued_experiments_and_travels_by_exp_push_and_pu
     there = experiment_rows(json.loads(dvc(other, "exp", "show", "--json").stdout),
                             load_sweep("tiny_mix", repo / "sweeps.yaml"))
     assert sorted(there["tnerf-delta.psnr"]) == pytest.approx(sorted(table["tnerf-delta.psnr"]), abs=1e-4)  # table: 4 dp
-    dvc(other, "exp", "apply", names[1])
-    dvc(other, "pull", "--allow-missing")                       # the sweep's lock holds only eval_finetune's chain
+    # `dvc exp apply` would check out every stage and stop on those this tiny lock lacks (a full run's lock has
+    # them all); a branch of the experiment and a pull that allows the missing ones get the same files
+    dvc(other, "exp", "branch", names[1], "swept")
+    _git(other, "checkout", "-q", "swept")
+    dvc(other, "pull", "--allow-missing")
     assert json.loads((other / "metrics/finetune/tnerf-delta-0.json").read_text())["psnr"] == pytest.approx(
         table["tnerf-delta.psnr"].iloc[1], abs=1e-4)
     assert (other / "runs/finetune/tnerf-delta-0/model.pt").is_file()      # outputs came from the DVC remote
