@@ -9,9 +9,9 @@ import time
 
 import torch
 
-from nerfpipe.config import Fit2DModelConfig
-from nerfpipe.image2d import ImageField
-from nerfpipe.utils import autocast, pick_device
+from nerfpipe.config.fit2d import Fit2DModelConfig
+from nerfpipe.fit2d import ImageField
+from nerfpipe.runtime import autocast, pick_device
 
 
 def linear_macs(model: torch.nn.Module) -> int:

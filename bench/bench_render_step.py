@@ -18,8 +18,8 @@ import torch
 
 from nerfpipe.fields import make_field
 from nerfpipe.render import OccupancyGrid, grid_density_fn, render_rays
-from nerfpipe.utils import autocast
-from nerfpipe.utils import pick_device
+from nerfpipe.runtime import autocast
+from nerfpipe.runtime import pick_device
 
 SIZES = {  # name: (depth, width, rays, n_coarse, n_fine, separate fine network)
     "occupancy": (4, 128, 1024, 96, 0, False),  # params.yaml's CPU default: occupancy-grid sampling
