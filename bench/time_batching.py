@@ -14,11 +14,13 @@ import json
 import tempfile
 from pathlib import Path
 
-from nerfpipe.config import DynamicSceneConfig, PretrainConfig, load_params, load_section
+from nerfpipe.config import load_params, load_section, member_names
+from nerfpipe.config.nerf import DYNAMIC_FIELDS, member_run
+from nerfpipe.config.scenes import EVAL_LOAD_KEYS, SceneLoadConfig
 from nerfpipe.data.from_config import load_split
 from nerfpipe.evaluate import evaluate_run
 from nerfpipe.train import train_nerf
-from nerfpipe.utils import pick_device
+from nerfpipe.runtime import pick_device
 
 
 def main() -> None:
@@ -30,26 +32,30 @@ def main() -> None:
     ap.add_argument("--out", default=None, help="also write the results as JSON here")
     args = ap.parse_args()
     params = load_params(args.params)
-    cfg = load_section(PretrainConfig, "pretrain", params)
-    data_cfg = load_section(DynamicSceneConfig, "data.dynamic", params)
+    names = member_names("pretrain.models", params)
+    data_cfg = load_section(SceneLoadConfig, "data.dynamic", params, keys=EVAL_LOAD_KEYS)
     if not Path(args.scene).is_dir():
         raise SystemExit(f"{args.scene}: no scene; run `dvc repro make_dynamic_scene` first")
-    models = args.models or list(cfg.models)
-    unknown = [m for m in models if m not in cfg.models]
+    models = args.models or list(names)
+    unknown = [m for m in models if m not in names]
     if unknown:
-        raise SystemExit(f"--models {unknown}: not in pretrain.models ({', '.join(cfg.models)})")
-    train_data = load_split(data_cfg, args.scene, "train")
-    val = load_split(data_cfg, args.scene, "val", max_frames=cfg.train.eval_views)
-    test = load_split(data_cfg, args.scene, "test")
+        raise SystemExit(f"--models {unknown}: not in pretrain.models ({', '.join(names)})")
+    runs = {m: member_run(params, "pretrain", "models", m, "data.dynamic", DYNAMIC_FIELDS) for m in models}
+    if any(r.field is None for r in runs.values()):
+        raise SystemExit("a `model: auto` member: name its field to compare batching")
+    train_cfg0 = next(iter(runs.values())).train
+    train_data = load_split(data_cfg, args.scene, "train", dynamic=True)
+    val = load_split(data_cfg, args.scene, "val", dynamic=True, max_frames=train_cfg0.eval_views)
+    test = load_split(data_cfg, args.scene, "test", dynamic=True)
     device = pick_device()
     rows = []
     with tempfile.TemporaryDirectory(prefix="nerfpipe_time_batching_") as tmp:
         for name in models:
             for one_time in (False, True):
-                train_cfg = dataclasses.replace(cfg.train, one_time_per_batch=one_time,
-                                                steps=args.steps or cfg.train.steps)
+                train_cfg = dataclasses.replace(train_cfg0, one_time_per_batch=one_time,
+                                                steps=args.steps or train_cfg0.steps)
                 run = Path(tmp) / f"{name}_{'one' if one_time else 'mixed'}"
-                summary = train_nerf(cfg.models[name], train_cfg, train_data, val, run, device=device)
+                summary = train_nerf(runs[name].field, train_cfg, train_data, val, run, seed=0, device=device)
                 res, _ = evaluate_run(run, test, device, precision=train_cfg.precision, chunk=train_cfg.chunk)
                 rows.append({"model": name, "batches": "one time" if one_time else "mixed times",
                              "steps": train_cfg.steps, "train_seconds": summary.train_seconds,
