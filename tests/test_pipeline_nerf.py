@@ -132,3 +132,26 @@ def test_a_code_change_retrains_from_step_zero(tmp_path):
     assert "belongs to other params, data or code; starting from scratch" in again.stdout
     summary = json.loads((repo / "runs/pretrain/tnerf-0/summary.json").read_text())
     assert summary["resumed_from"] == 0 and summary["steps"] == 6
+
+
+def test_members_removed_added_and_renamed_run_end_to_end_and_write_only_theirs(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+
+    def fewer_members(p):
+        tiny_params(p)
+        p["train_static"]["variants"] = {"n3": {"field": "nerf3d"}}          # three removed, one renamed
+        # tnerf removed, a new name added
+        p["pretrain"]["models"] = {"dnerf": p["pretrain"]["models"]["dnerf"], "t2": {"field": "tnerf", "time_freqs": 4}}
+        p["capacity"]["static"]["member"], p["capacity"]["dynamic"]["member"] = "n3", "t2"
+        p["stability"].update(static=["n3"], dynamic=["dnerf"])
+        p["finetune"]["uniform"]["models"] = ["dnerf", "t2"]
+        p["finetune"]["delta"]["models"] = ["dnerf"]                          # tnerf-delta removed, dnerf-delta added
+    edit_params(repo, fewer_members)
+    dvc(repo, "repro", "eval_static", "eval_pretrain", "eval_finetune")
+    assert sorted(f.name for f in (repo / "metrics/static").glob("*.json")) == ["n3-0.json"]
+    assert sorted(f.name for f in (repo / "metrics/pretrain").glob("*.json")) == ["dnerf-0.json", "t2-0.json"]
+    assert sorted(f.name for f in (repo / "metrics/finetune").glob("*.json")) == [
+        "dnerf-delta-0.json", "dnerf-mse-0.json", "dnerf-uniform-0.json", "t2-uniform-0.json"]
+    assert sorted((repo / "runs/train_static").iterdir()) == [repo / "runs/train_static/n3-0"]
+    assert (repo / "reports/tables/static.csv").read_text().splitlines()[1].startswith("n3,")
+    assert dvc(repo, "status", "eval_static", "eval_pretrain", "eval_finetune", "--json").stdout.strip() in ("{}", "")
