@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from . import overview, verdicts
-from .metrics import REPORT_PSNR_OFFSET_DB
+from .metrics import PERCEPTUAL, REPORT_PSNR_OFFSET_DB
 from .reference import CLAIMS, SOURCE, TABLE1, TABLE1_NO_PE_DROP_DB
 from .utils import read_json
 
@@ -179,7 +179,7 @@ def static_section(inp: Inputs) -> list[str]:
     if t is None:
         return ["_Static NeRF table not found._", ""]
     runs = inp.runs("static")
-    perceptual = [c for c in ("msssim", "vif", "detail") if c in t]
+    perceptual = [c for c in PERCEPTUAL if c in t]
     out = ["## 2. Static NeRF (report Sec. 3)", "",
            markdown_table(t, ["name", "field", "point_sampler", "seeds", "psnr", "ssim", *perceptual,
                               "psnr_min_view", "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray",
@@ -239,7 +239,7 @@ def dynamic_section(inp: Inputs) -> list[str]:
     if t is None:
         return ["_Dynamic pretrain table not found._", ""]
     runs = inp.runs("pretrain")
-    perceptual = [c for c in ("msssim", "vif", "detail") if c in t]
+    perceptual = [c for c in PERCEPTUAL if c in t]
     out = ["## 3. Dynamic NeRF pretraining: T-NeRF and D-NeRF (report Sec. 4)", "",
            "Moving and static pixels come from the procedural scene's ground-truth motion masks.", "",
            markdown_table(t, ["name", "field", "seeds", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving",
