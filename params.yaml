@@ -33,7 +33,7 @@ ablate2d:
     batch_size: 1024
     lr: 1.0e-3
     lr_final: 1.0e-4
-    precision: bf16         # bf16 autocast for the matmuls (about 3x faster on AMX CPUs); fp32 for exact math
+    precision: auto         # auto: bf16 where matmuls run natively in it (AMX, avx512_bf16, CUDA), else fp32
     log_every: 16
   configs:                  # the report's Table 1 rows: hidden layers x width, PE frequencies, PE on/off
     l3:   {layers: 3, width: 1024, freqs: 10, pe: true}
@@ -52,7 +52,7 @@ train_static:
     batch_rays: 1024
     lr: 4.0e-3              # with occupancy sampling on lego (100 px, 600 steps): 1e-3 19.35, 2e-3 20.45, 4e-3 21.10 dB test
     lr_final: 4.0e-4
-    precision: bf16         # bf16 autocast for the field MLPs; encodings and compositing stay fp32
+    precision: auto         # auto | fp32 | bf16 (autocast for the field MLPs; encodings and compositing stay fp32)
     log_every: 25
     eval_every: 250
     eval_views: 2
@@ -87,7 +87,7 @@ train_static:
     nerf5d_hier: {field: nerf5d, point_sampler: hierarchical, n_coarse: 32, n_fine: 32}
 
 eval_static:
-  precision: bf16
+  precision: auto
   chunk: 8192
   max_views: 0              # 0 = every test view
   gif_frames: 24
@@ -102,7 +102,7 @@ pretrain:
     batch_rays: 1024
     lr: 4.0e-3
     lr_final: 4.0e-4
-    precision: bf16
+    precision: auto
     log_every: 25
     eval_every: 300
     eval_views: 2
@@ -131,7 +131,7 @@ pretrain:
     dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0}
 
 eval_pretrain:
-  precision: bf16
+  precision: auto
   chunk: 8192
   max_views: 0
   gif_frames: 24
@@ -144,7 +144,7 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     model: dnerf            # the pretrained model whose errors on the training frames give the map
     patch: 10               # MSE per 10 x 10 block (edge blocks kept)
     exponent: 0.4           # a block N times worse is drawn N^0.4 times as often
-    precision: bf16
+    precision: auto
     chunk: 8192
   delta:
     model: dnerf            # a pretrained D-NeRF: its deformation dx marks the moving region
@@ -160,13 +160,13 @@ finetune:                   # continue each pretrained model with a pixel sample
     batch_rays: 1024
     lr: 4.0e-4              # where pretraining ended, decaying to lr_final at the last evaluation
     lr_final: 1.0e-4
-    precision: bf16
+    precision: auto
     log_every: 25
     checkpoint_every: 250
     chunk: 8192
     grid_update_every: 16
   eval:
-    precision: bf16
+    precision: auto
     chunk: 8192
     max_views: 0            # 0 = every test frame
   uniform: {models: [dnerf, tnerf]}    # the baseline of both comparisons

@@ -134,6 +134,6 @@ def run_metrics(model: str, kind: str, seed: int, summary: TrainSummary, results
     return {"model": model, "sampler": kind, "seed": seed, "start_step": summary.start_step, "step": max(results),
             **{k: last[k] for k in keys}, "train_seconds": summary.train_seconds,
             "sampler_seconds": summary.sampler_seconds, "map_seconds": map_seconds,
-            "sampler_fallback": summary.pixel_sampler.get("fallback"),
+            "sampler_fallback": summary.pixel_sampler.get("fallback"), "precision": summary.precision,
             "steps": {str(step): {k: r.get(k, math.nan) for k in (*keys, "train_seconds", "sampler_seconds")}
                       for step, r in results.items()}}

@@ -20,7 +20,7 @@ from .checkpoints import ResumeStore
 from .config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
 from .encoding import PAPER_BASE, PositionalEncoding
 from .mlp import MLP, count_parameters
-from .runtime import autocast, seed_everything
+from .runtime import autocast, resolve_precision, seed_everything
 from .tracking import RunLog
 from .utils import array_digest, fingerprint, progress_bar
 
@@ -56,6 +56,7 @@ class Fit2DResult:
     params: int
     train_seconds: float
     steps: int
+    precision: str = ""     # what the configured precision resolved to on this machine (fp32 or bf16)
 
 
 def predict_image(model: nn.Module, height: int, width: int, device: torch.device, chunk: int = 65536) -> np.ndarray:
@@ -92,7 +93,8 @@ def fit_image(image: np.ndarray, model_cfg: Fit2DModelConfig, train_cfg: Fit2DTr
     store = None
     log_files: dict[str, str] | None = None
     if resume_dir is not None:
-        store = ResumeStore(resume_dir, fingerprint(asdict(model_cfg), asdict(train_cfg), seed, array_digest(image)))
+        store = ResumeStore(resume_dir, fingerprint(asdict(model_cfg), asdict(train_cfg), seed, array_digest(image),
+                                                  resolve_precision(train_cfg.precision, device)))
         state = store.load()
         if state is not None:
             model.load_state_dict(state["model"])
@@ -143,4 +145,5 @@ def fit_image(image: np.ndarray, model_cfg: Fit2DModelConfig, train_cfg: Fit2DTr
     recon = predict_image(model, height, width, device)
     return Fit2DResult(recon=recon, psnr=metrics.psnr(recon, image), psnr_report=metrics.psnr_report(recon, image),
                        ssim=metrics.ssim(recon, image), params=count_parameters(model),
-                       train_seconds=train_seconds, steps=total_steps)
+                       train_seconds=train_seconds, steps=total_steps,
+                       precision=resolve_precision(train_cfg.precision, device))

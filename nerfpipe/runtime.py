@@ -4,6 +4,7 @@ from __future__ import annotations
 import contextlib
 import os
 import random
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -49,10 +50,41 @@ def seed_everything(seed: int) -> torch.Generator:
     return torch.Generator().manual_seed(seed)
 
 
+# CPU flags of native bf16 matmuls (oneDNN uses them). Without them bf16 is emulated: measured on an AVX-512-only
+# Xeon, a 2048^2 matmul ran at 19 GFLOP/s in bf16 against 109 in fp32 (README, "Known limitations").
+FAST_BF16_CPU_FLAGS = ("amx_bf16", "avx512_bf16")
+
+
+def cpu_flags(cpuinfo: str | Path = "/proc/cpuinfo") -> set[str]:
+    """The CPU feature flags the kernel reports (empty where /proc/cpuinfo does not exist or has none)."""
+    try:
+        text = Path(cpuinfo).read_text()
+    except OSError:
+        return set()
+    for line in text.splitlines():
+        if line.startswith(("flags", "Features")):
+            return set(line.split(":", 1)[1].split())
+    return set()
+
+
+def fast_bf16(device: torch.device, flags: set[str] | None = None) -> bool:
+    """Whether bf16 matmuls run natively (faster than fp32) on ``device``."""
+    if device.type == "cuda":
+        return torch.cuda.is_bf16_supported()
+    return bool((cpu_flags() if flags is None else flags) & set(FAST_BF16_CPU_FLAGS))
+
+
+def resolve_precision(precision: str, device: torch.device, flags: set[str] | None = None) -> str:
+    """``auto``: bf16 where the device has native bf16 matmuls, else fp32. Runs record what this resolved to."""
+    if precision == "auto":
+        return "bf16" if fast_bf16(device, flags) else "fp32"
+    if precision in ("fp32", "bf16"):
+        return precision
+    raise ValueError(f"precision must be 'auto', 'fp32' or 'bf16', got {precision!r}")
+
+
 def autocast(device: torch.device, precision: str):
     """bf16 autocast for matmuls (about 5x faster on AMX CPUs); encodings and compositing stay fp32."""
-    if precision == "fp32":
+    if resolve_precision(precision, device) == "fp32":
         return contextlib.nullcontext()
-    if precision == "bf16":
-        return torch.autocast(device_type=device.type, dtype=torch.bfloat16)
-    raise ValueError(f"precision must be 'fp32' or 'bf16', got {precision!r}")
+    return torch.autocast(device_type=device.type, dtype=torch.bfloat16)

@@ -29,7 +29,7 @@ from .data.from_config import load_split
 from .model import MODEL_FILE, SUMMARY_FILE, NeRFModel, build_model, config_to_dict, load_model, render_views, save_model
 from .pixel_sampler import OneFrameSampler, PixelSampler, RayBank
 from .runs import RunLayout
-from .runtime import autocast, pick_device, seed_everything
+from .runtime import autocast, pick_device, resolve_precision, seed_everything
 from .tracking import RunLog
 from .utils import array_digest, fingerprint, peak_rss_mb, progress_bar, write_json
 from .profiling import phase
@@ -81,6 +81,7 @@ class TrainSummary:
     occupied_fraction: float = math.nan
     pixel_sampler: dict = field(default_factory=dict)
     capacity_choice: str = ""     # the capacity candidate a `model: auto` member trained ("" otherwise)
+    precision: str = ""           # what the configured precision resolved to on this machine (fp32 or bf16)
 
 
 def queries_per_ray(out: dict, cfg: FieldConfig) -> float:
@@ -152,6 +153,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     code_version = code_version or provenance.code_digest(Path(__file__))
     key = fingerprint(config_to_dict(field_cfg), asdict(train_cfg), seed, data_digest(train_data),
                       data_digest(val_data), code_version, sampler.describe(),
+                      resolve_precision(train_cfg.precision, device),
                       None if init_from is None else array_digest(*[p.detach().cpu().numpy()
                                                                     for p in model.parameters()]))
     store = ResumeStore(resume_dir, key) if resume_dir is not None else None
@@ -284,7 +286,8 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         resumed_from=resumed_from, samples_per_ray=samples_total / max(train_cfg.steps - start_step, 1), seed=seed,
         sampler_seconds=sampler_seconds, peak_rss_mb=peak_rss_mb(),
         grid_fallbacks=0 if grid is None else int(grid.fallbacks),
-        occupied_fraction=math.nan if grid is None else grid.occupied_fraction, pixel_sampler=sampler.describe())
+        occupied_fraction=math.nan if grid is None else grid.occupied_fraction, pixel_sampler=sampler.describe(),
+        precision=resolve_precision(train_cfg.precision, device))
     write_json(asdict(summary), out_dir / SUMMARY_FILE)
     return summary
 

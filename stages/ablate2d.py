@@ -44,7 +44,7 @@ def run(cfg: Ablate2DRun, args) -> None:
     save_png(out / "recon.png", result.recon)
     write_json({"name": args.config, "seed": args.seed, "psnr": result.psnr, "psnr_report": result.psnr_report,
                 "ssim": result.ssim, "params": result.params, "train_seconds": result.train_seconds,
-                "steps": result.steps}, out / "result.json")
+                "steps": result.steps, "precision": result.precision}, out / "result.json")
     layout.drop_resume()     # only needed to resume a killed run
     print(f"ablate2d@{layout.run}: PSNR {result.psnr:.3f} dB (report convention {result.psnr_report:.2f}), "
           f"SSIM {result.ssim:.4f}, {result.params} params, {result.train_seconds:.1f} s")

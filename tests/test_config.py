@@ -30,7 +30,7 @@ def test_out_of_range_and_non_finite_name_what_is_allowed():
         _model(width=0)
     with pytest.raises(ConfigError, match=r"ablate2d\.train\.lr: got -0\.1, allowed: > 0\.0"):
         build(Fit2DTrainConfig, {"lr": -0.1}, "ablate2d.train")
-    with pytest.raises(ConfigError, match=r"ablate2d\.train\.precision: got 'fp16', allowed: 'fp32', 'bf16'"):
+    with pytest.raises(ConfigError, match=r"ablate2d\.train\.precision: got 'fp16', allowed: 'auto', 'fp32', 'bf16'"):
         build(Fit2DTrainConfig, {"precision": "fp16"}, "ablate2d.train")
     for bad in (math.nan, math.inf, "nan", yaml.safe_load("x: .inf")["x"]):
         with pytest.raises(ConfigError, match=r"ablate2d\.train\.lr: got .*, expected a finite number"):

@@ -145,6 +145,16 @@ def test_validation_renders_on_the_data_background(tiny_static_scene, tmp_path):
                                  chunk=4096)["rgb"].numpy()
         psnrs.append(metrics.psnr(rgb, val.images[i]))
     assert summary.final_val_psnr == pytest.approx(float(np.mean(psnrs)), abs=1e-9)
+    assert summary.precision == "fp32"
+
+
+def test_auto_precision_is_resolved_and_recorded(tiny_static_scene, tmp_path):
+    from nerfpipe.runtime import resolve_precision
+    train, val = _data(tiny_static_scene)
+    cfg = NeRFTrainConfig(steps=2, batch_rays=32, precision="auto", eval_every=100)
+    summary = train_nerf(FieldConfig(field="nerf5d", **TINY), cfg, train, val, tmp_path, seed=0, device=CPU,
+                         progress=False)
+    assert summary.precision == resolve_precision("auto", CPU) != "auto"
 
 
 def test_same_params_and_seed_give_the_same_numbers(tiny_static_scene, tiny_dynamic_scene, tmp_path):

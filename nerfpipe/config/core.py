@@ -247,4 +247,4 @@ def member_names(key_path: str, params: Mapping, params_file: str | Path = PARAM
     return tuple(node)
 
 
-Precision = Literal["fp32", "bf16"]
+Precision = Literal["auto", "fp32", "bf16"]  # auto: bf16 where matmuls run natively in it

@@ -20,7 +20,7 @@ class MSEMapConfig:
     model: str = "dnerf"
     patch: int = spec(10, lo=1, hi=4096)
     exponent: float = spec(0.4, lo=0.0, hi=100.0)
-    precision: Precision = "bf16"
+    precision: Precision = "auto"
     chunk: int = spec(8192, lo=64, hi=1 << 22)
 
 
@@ -57,7 +57,7 @@ class FinetuneTrainConfig:
     batch_rays: int = spec(1024, lo=1, hi=1 << 20)
     lr: float = spec(4e-4, lo=0.0, lo_open=True, hi=1.0)
     lr_final: float = spec(1e-4, lo=0.0, lo_open=True, hi=1.0)
-    precision: Precision = "bf16"
+    precision: Precision = "auto"
     log_every: int = spec(25, lo=1)
     checkpoint_every: int = spec(250, lo=1)
     chunk: int = spec(8192, lo=64, hi=1 << 22)
@@ -67,7 +67,7 @@ class FinetuneTrainConfig:
 @dataclass(frozen=True)
 class FinetuneEvalConfig:
     """The evaluations at ``finetune.eval_at``: all test frames (or the first ``max_views``)."""
-    precision: Precision = "bf16"
+    precision: Precision = "auto"
     chunk: int = spec(8192, lo=64, hi=1 << 22)
     max_views: int = spec(0, lo=0)
 

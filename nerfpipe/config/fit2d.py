@@ -26,5 +26,5 @@ class Fit2DTrainConfig:
     batch_size: int = spec(4096, lo=1, hi=1 << 24)
     lr: float = spec(1e-3, lo=0.0, lo_open=True, hi=1.0)
     lr_final: float = spec(1e-4, lo=0.0, lo_open=True, hi=1.0)   # exponential decay to this at the end
-    precision: Precision = "bf16"
+    precision: Precision = "auto"
     log_every: int = spec(10, lo=1)

@@ -87,7 +87,7 @@ class NeRFTrainConfig:
     batch_rays: int = spec(1024, lo=1, hi=1 << 20)
     lr: float = spec(5e-4, lo=0.0, lo_open=True, hi=1.0)
     lr_final: float = spec(5e-5, lo=0.0, lo_open=True, hi=1.0)   # exponential decay reaches this at `steps`
-    precision: Precision = "bf16"
+    precision: Precision = "auto"
     log_every: int = spec(25, lo=1)
     eval_every: int = spec(500, lo=1)             # held-out PSNR on `eval_views` val views
     eval_views: int = spec(2, lo=1, hi=1000)
@@ -102,7 +102,7 @@ PerceptualMetric = Literal["msssim", "vif", "detail"]
 
 @dataclass(frozen=True)
 class EvalConfig:
-    precision: Precision = "bf16"
+    precision: Precision = "auto"
     chunk: int = spec(8192, lo=64, hi=1 << 22)
     max_views: int = spec(0, lo=0)                # 0 = every test view
     gif_frames: int = spec(24, lo=0, hi=360)      # turntable / time-sweep GIF frames; 0 = none
