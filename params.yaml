@@ -1,10 +1,12 @@
 # nerfpipe parameters: one section per stage (example-get-started style). Each stage in dvc.yaml depends on exactly
 # the keys it reads, so editing a knob reruns just its dependents. Every knob that shapes a result is here: a stage
 # refuses to run on a code default (docs/CONVENTIONS.md). `seeds` lists are expanded by dvc.yaml's `matrix`.
+# Budgets (steps, rays, image size) are sized so that `dvc repro` fits 60 minutes on 2 cores of a CPU without
+# native bf16 (fp32 matmuls); README "Speed levers" gives the larger budgets for AMX CPUs and GPUs.
 
 data:
   image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
-  image_size: 128           # the 2D fit's image is resized to image_size x image_size
+  image_size: 64            # the 2D fit's image is resized to image_size x image_size
   static:
     source: procedural      # or ../shared/datasets/nerf_synthetic/lego (read in place, loaded at `resolution`)
     resolution: 100
@@ -30,7 +32,7 @@ ablate2d:
   seeds: [0, 1]             # every config is fitted once per seed; the table gives mean and std
   train:                    # shared by every config: editing these reruns all of them
     epochs: 40              # the report's 40 epochs over the image's pixels
-    batch_size: 1024
+    batch_size: 256
     lr: 1.0e-3
     lr_final: 1.0e-4
     precision: auto         # auto: bf16 where matmuls run natively in it (AMX, avx512_bf16, CUDA), else fp32
@@ -48,18 +50,18 @@ ablate2d:
 train_static:
   seeds: [0, 1]
   train:                    # shared by the variants
-    steps: 1000
-    batch_rays: 1024
+    steps: 400
+    batch_rays: 512
     lr: 4.0e-3              # with occupancy sampling on lego (100 px, 600 steps): 1e-3 19.35, 2e-3 20.45, 4e-3 21.10 dB test
     lr_final: 4.0e-4
     precision: auto         # auto | fp32 | bf16 (autocast for the field MLPs; encodings and compositing stay fp32)
     log_every: 25
-    eval_every: 250
+    eval_every: 100
     eval_views: 2
-    checkpoint_every: 250
+    checkpoint_every: 100
     chunk: 8192
     one_time_per_batch: false
-    grid_update_every: 16   # point_sampler occupancy: re-estimate the occupancy grid every 16 steps
+    grid_update_every: 32   # occupancy: re-estimate the grid every 32 steps (16k rays between updates)
   defaults:                 # every variant starts from these; a variant's own keys win. The report's exact 5D NeRF:
                             # depth 8, width 256, skips [4], point_sampler hierarchical, n_coarse 64, n_fine 128,
                             # fine_network true (README)
@@ -98,18 +100,18 @@ eval_static:
 pretrain:
   seeds: [0, 1]
   train:                    # shared by T-NeRF and D-NeRF (the report pretrained both "to 50k" steps)
-    steps: 1500
-    batch_rays: 1024
+    steps: 800
+    batch_rays: 512
     lr: 4.0e-3
     lr_final: 4.0e-4
     precision: auto
     log_every: 25
-    eval_every: 300
+    eval_every: 200
     eval_views: 2
-    checkpoint_every: 300
+    checkpoint_every: 200
     chunk: 8192
     one_time_per_batch: false   # true: every batch from one frame, as the official D-NeRF code does
-    grid_update_every: 16
+    grid_update_every: 32
   defaults:                 # the occupancy grid is estimated at random times, so it covers the whole motion
     depth: 4
     width: 128
@@ -155,16 +157,16 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
   seeds: [0, 1]             # run seed k starts from the pretrained run of seed k (and its weight maps)
-  eval_at: [1.4, 1.7, 2.0]  # multiples of pretrain.train.steps; the report's: [2.0, 2.8, 3.8] (delta: 4.0)
+  eval_at: [1.2, 1.35, 1.5]  # multiples of pretrain.train.steps; the report's: [2.0, 2.8, 3.8] (delta: 4.0)
   train:
-    batch_rays: 1024
+    batch_rays: 512
     lr: 4.0e-4              # where pretraining ended, decaying to lr_final at the last evaluation
     lr_final: 1.0e-4
     precision: auto
     log_every: 25
-    checkpoint_every: 250
+    checkpoint_every: 100
     chunk: 8192
-    grid_update_every: 16
+    grid_update_every: 32
   eval:
     precision: auto
     chunk: 8192
@@ -179,7 +181,7 @@ eval_finetune:
   perceptual: [msssim, vif, detail]   # scored here on every evaluation step's saved renders
 
 stability:                  # where methods fail: short runs with the learning rate (and its final value) scaled
-  steps: 300
+  steps: 150
   seed: 0
   lr_scales: [1, 8, 32]
   static: [nerf5d, nerf5d_nope]   # members of train_static.variants
@@ -191,7 +193,7 @@ capacity:                   # right-sizing: every candidate trains `steps` steps
                             # validation views (never the test views); the choice is the one with the fewest
                             # parameters within tolerance_db of the best.
                             # A training member `{model: auto}` trains that choice (runs/capacity/members/).
-  steps: 400
+  steps: 150
   seed: 0
   tolerance_db: 0.5
   static:
