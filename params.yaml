@@ -6,7 +6,7 @@
 
 data:
   image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
-  image_size: 64            # the 2D fit's image is resized to image_size x image_size
+  image_size: 48            # the 2D fit's image is resized to image_size x image_size
   static:
     source: procedural      # or ../shared/datasets/nerf_synthetic/lego (read in place, loaded at `resolution`)
     resolution: 100
@@ -86,7 +86,7 @@ train_static:
     nerf3d:      {field: nerf3d}
     nerf5d_nope: {field: nerf5d_nope}
     # the report's point sampling on the same field: stratified 32 + hierarchical 32 through one network
-    nerf5d_hier: {field: nerf5d, point_sampler: hierarchical, n_coarse: 32, n_fine: 32}
+    nerf5d_hier: {field: nerf5d, point_sampler: hierarchical, n_coarse: 16, n_fine: 16}
 
 eval_static:
   precision: auto
@@ -183,7 +183,7 @@ eval_finetune:
 stability:                  # where methods fail: short runs with the learning rate (and its final value) scaled
   steps: 150
   seed: 0
-  lr_scales: [1, 8, 32]
+  lr_scales: [1, 32]
   static: [nerf5d, nerf5d_nope]   # members of train_static.variants
   dynamic: [dnerf]                # members of pretrain.models
   collapse_opacity: 0.01    # mean held-out opacity below this: collapsed (renders the background only)
@@ -193,7 +193,7 @@ capacity:                   # right-sizing: every candidate trains `steps` steps
                             # validation views (never the test views); the choice is the one with the fewest
                             # parameters within tolerance_db of the best.
                             # A training member `{model: auto}` trains that choice (runs/capacity/members/).
-  steps: 150
+  steps: 300
   seed: 0
   tolerance_db: 0.5
   static:
@@ -202,18 +202,12 @@ capacity:                   # right-sizing: every candidate trains `steps` steps
       tiny:     {depth: 2, width: 64, xyz_freqs: 6}
       small:    {depth: 3, width: 96}
       default:  {}
-      wide:     {width: 192}
-      deep:     {depth: 6}
-      samples64: {n_coarse: 64, grid_resolution: 48}
   dynamic:
     member: tnerf           # a member of pretrain.models
     candidates:
       tiny:     {depth: 2, width: 64, xyz_freqs: 6}
       small:    {depth: 3, width: 96}
       default:  {}
-      wide:     {width: 192}
-      deep:     {depth: 6}
-      samples64: {n_coarse: 64, grid_resolution: 48}
 
 report:                     # presentation only: editing these reruns only the report stage
   dpi: 110
