@@ -150,14 +150,14 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     chunk: 8192
   delta:
     model: dnerf            # a pretrained D-NeRF: its deformation dx marks the moving region
-    n_samples: 64           # equally spaced points per ray (over the scene box)
+    n_samples: 16           # equally spaced points per ray (over the scene box); 64 costs 4x (250 s per map here)
     weighting: sum          # sum: the report's plain sum of |dx| along the ray; render: weighted by the render weights
     threshold: {method: otsu, value: 0.0}   # otsu | quantile (value in (0, 1)) | absolute (value >= 0)
     chunk: 4096
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
   seeds: [0, 1]             # run seed k starts from the pretrained run of seed k (and its weight maps)
-  eval_at: [1.2, 1.35, 1.5]  # multiples of pretrain.train.steps; the report's: [2.0, 2.8, 3.8] (delta: 4.0)
+  eval_at: [1.1, 1.2, 1.3]  # multiples of pretrain.train.steps; the report's: [2.0, 2.8, 3.8] (delta: 4.0)
   train:
     batch_rays: 512
     lr: 4.0e-4              # where pretraining ended, decaying to lr_final at the last evaluation
@@ -184,7 +184,7 @@ stability:                  # where methods fail: short runs with the learning r
   steps: 150
   seed: 0
   lr_scales: [1, 32]
-  static: [nerf5d, nerf5d_nope]   # members of train_static.variants
+  static: [nerf5d_nope]   # members of train_static.variants
   dynamic: [dnerf]                # members of pretrain.models
   collapse_opacity: 0.01    # mean held-out opacity below this: collapsed (renders the background only)
   stall_db: 1.0             # less than this above the background's PSNR: stalled

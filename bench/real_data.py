@@ -29,7 +29,8 @@ def profile(name: str, args) -> tuple[dict, list[str]]:
     field = dict(depth=args.depth, width=args.width, skips=[], xyz_freqs=10, dir_freqs=4,
                  n_coarse=args.n_coarse, n_fine=0 if args.sampler == "occupancy" else args.n_fine,
                  point_sampler=args.sampler)
-    train = dict(steps=args.steps, batch_rays=args.batch_rays, lr=args.lr, lr_final=args.lr / 10, precision="bf16",
+    train = dict(steps=args.steps, batch_rays=args.batch_rays, lr=args.lr, lr_final=args.lr / 10,
+                 precision=args.precision,
                  eval_every=max(args.steps // 6, 1), eval_views=2, checkpoint_every=max(args.steps // 10, 1))
     ev = dict(max_views=args.max_views, gif_frames=24, gif_resolution=min(args.resolution, 100))
     if name == "lego":
@@ -51,7 +52,7 @@ def profile(name: str, args) -> tuple[dict, list[str]]:
         return ({**overrides, "pretrain.seeds": seeds,
                  # no model is `auto` here: one capacity candidate per group keeps the sizing stages out of the way
                  "capacity.static.candidates": {"default": {}}, "capacity.dynamic.candidates": {"default": {}}, "finetune.seeds": seeds,
-                 "finetune.eval_at": args.eval_at, "finetune.eval": {"precision": "bf16", "chunk": 8192,
+                 "finetune.eval_at": args.eval_at, "finetune.eval": {"precision": args.precision, "chunk": 8192,
                                                                      "max_views": args.max_views}},
                 ["eval_finetune"])
     raise SystemExit(f"unknown profile {name!r}; allowed: lego, dnerf_lego, dnerf_lego_finetune")
@@ -68,6 +69,7 @@ def main() -> None:
     ap.add_argument("--n-fine", type=int, default=64)
     ap.add_argument("--lr", type=float, default=5e-4)
     ap.add_argument("--batch-rays", type=int, default=1024)
+    ap.add_argument("--precision", choices=["auto", "fp32", "bf16"], default="auto")
     ap.add_argument("--sampler", choices=["hierarchical", "occupancy"], default="occupancy",
                     help="occupancy: n_coarse samples over the scene box, empty cells skipped; n_fine is ignored")
     ap.add_argument("--max-views", type=int, default=25, help="test views to score (0 = all)")

@@ -15,6 +15,13 @@ from .utils import read_json
 GROUP_MARKERS = {"2D fit (Table 1)": "s", "static NeRF": "o", "dynamic pretrain": "^", "dynamic fine-tune": "D"}
 
 
+def finetune_runs(metrics_dir: Path) -> list[Path]:
+    """The metrics files of the configured fine-tuning runs: those ``eval_finetune`` wrote an entry for in
+    ``metrics/finetune_perceptual`` (its own output folder). A run removed from params.yaml leaves its file in
+    ``metrics/finetune`` (DVC does not delete outputs of removed stages); it is not read."""
+    return [metrics_dir / "finetune" / p.name for p in sorted((metrics_dir / "finetune_perceptual").glob("*.json"))]
+
+
 def collect_runs(metrics_dir: Path) -> pd.DataFrame:
     """One row per trained run: experiment, method, seed, training seconds (fine-tuning: pretraining included) and
     test PSNR, from the per-run metrics files."""
@@ -26,7 +33,7 @@ def collect_runs(metrics_dir: Path) -> pd.DataFrame:
             rows.append({"group": group, "method": m[key], "seed": m["seed"], "train_seconds": m["train_seconds"],
                          "psnr": m["psnr"], "run": path.stem})
     pretrain = {(r["method"], r["seed"]): r["train_seconds"] for r in rows if r["group"] == "dynamic pretrain"}
-    for path in sorted((metrics_dir / "finetune").glob("*.json")):
+    for path in finetune_runs(metrics_dir):
         m = read_json(path)
         before = pretrain.get((m["model"], m["seed"]), math.nan)
         rows.append({"group": "dynamic fine-tune", "method": f"{m['model']}-{m['sampler']}", "seed": m["seed"],

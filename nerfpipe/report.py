@@ -267,11 +267,9 @@ def dynamic_section(inp: Inputs) -> list[str]:
 def _ft_runs(inp: Inputs) -> pd.DataFrame:
     """One row per fine-tuning run at its last evaluation, with its perceptual metrics."""
     rows = []
-    for path in sorted((inp.metrics / "finetune").glob("*.json")):
+    for path in overview.finetune_runs(inp.metrics):
         m = read_json(path)
-        extra = inp.metrics / "finetune_perceptual" / path.name
-        if extra.is_file():
-            m.update({k: v for k, v in read_json(extra).items() if k != "steps"})
+        m.update({k: v for k, v in read_json(inp.metrics / "finetune_perceptual" / path.name).items() if k != "steps"})
         m["name"] = f"{m['model']}-{m['sampler']}"
         rows.append(m)
     return pd.DataFrame(rows)

@@ -64,14 +64,14 @@ def run(cfg: EvalFinetune, args) -> None:
         for seed in cfg.seeds:
             run_name = f"{m}-{s}-{seed}"
             metrics[(m, s, seed)] = read_json(Path("metrics/finetune") / f"{run_name}.json")
-            if cfg.figures.perceptual:
-                steps = perceptual_scores(np.load(Path("runs/finetune") / run_name / "views.npz"), test,
-                                          cfg.figures.perceptual, cfg.figures.crop)
-                last = steps[max(steps, key=int)]
-                write_json({"model": m, "sampler": s, "seed": seed, **last, "steps": steps},
-                           Path("metrics/finetune_perceptual") / f"{run_name}.json")
-                for step, scores in steps.items():
-                    metrics[(m, s, seed)]["steps"][step].update(scores)
+            steps = (perceptual_scores(np.load(Path("runs/finetune") / run_name / "views.npz"), test,
+                                       cfg.figures.perceptual, cfg.figures.crop) if cfg.figures.perceptual else {})
+            # one file per configured run, even without perceptual metrics: the report reads the fine-tuning runs
+            # from this folder (an output of this stage only), never files that removed members left behind
+            write_json({"model": m, "sampler": s, "seed": seed, **(steps[max(steps, key=int)] if steps else {}),
+                        "steps": steps}, Path("metrics/finetune_perceptual") / f"{run_name}.json")
+            for step, scores in steps.items():
+                metrics[(m, s, seed)]["steps"][step].update(scores)
     rows = run_rows(metrics)
     table = finetune_table(rows)
     Path("reports/tables").mkdir(parents=True, exist_ok=True)

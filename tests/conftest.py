@@ -33,3 +33,16 @@ def tiny_static_scene(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def tiny_dynamic_scene(tmp_path_factory) -> Path:
     return _tiny_scene(tmp_path_factory.mktemp("scenes"), dynamic=True)
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory):
+    """The whole pipeline on tiny params, run once per session and committed. The end-to-end tests copy it
+    (``tests.pipeline_utils.copy_run``) instead of each running the pipeline from nothing: every stage costs a few
+    seconds of Python and torch start-up, whatever its params."""
+    from tests.pipeline_utils import TinyRun, copy_repo, dvc, edit_params, git_commit, tiny_run_params
+    repo = copy_repo(tmp_path_factory.mktemp("tiny_run") / "repo")
+    edit_params(repo, tiny_run_params)
+    out = dvc(repo, "repro").stdout
+    git_commit(repo, "tiny run")
+    return TinyRun(repo, out)

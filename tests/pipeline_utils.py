@@ -1,10 +1,13 @@
 """Run the real dvc.yaml in a temporary copy of the repo with tiny params."""
 from __future__ import annotations
 
+import copy
 import json
 import os
+import shutil
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -55,6 +58,36 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
     p["capacity"]["steps"] = 6
     for group in ("static", "dynamic"):
         p["capacity"][group]["candidates"] = {"narrow": {"width": 8}, "default": {}}
+
+
+# Three static members instead of four, one of them hierarchical with a fine network (the report's exact 5D NeRF).
+TINY_STATIC_VARIANTS = {
+    "nerf5d": {"field": "nerf5d", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8, "fine_network": True},
+    "nerf3d": {"field": "nerf3d"},
+    "nerf5d_nope": {"field": "nerf5d_nope", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8}}
+
+
+def tiny_run_params(p: dict) -> None:
+    """The params of the shared tiny run (conftest.py ``tiny_run``): every stage, one seed, three static members."""
+    tiny_params(p)
+    p["train_static"]["variants"] = copy.deepcopy(TINY_STATIC_VARIANTS)
+
+
+@dataclass(frozen=True)
+class TinyRun:
+    """A repo in which the whole pipeline ran once on tiny params and was committed, and what that run printed."""
+    repo: Path
+    stdout: str
+
+
+def copy_run(run: TinyRun, dest: Path, run_cache: bool = True) -> Path:
+    """A copy of ``run.repo`` with its git history, dvc.lock, outputs and DVC cache: a test starts from its results
+    and runs only what its own edits make stale. ``run_cache=False`` drops the run-cache, so that a stage whose
+    outputs are removed retrains instead of being restored."""
+    shutil.copytree(run.repo, dest, symlinks=True)
+    if not run_cache:
+        shutil.rmtree(dest / ".dvc" / "cache" / "runs", ignore_errors=True)
+    return dest
 
 
 def git_commit(repo: Path, message: str) -> None:

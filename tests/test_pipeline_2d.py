@@ -1,22 +1,23 @@
-"""End to end: the repo's own dvc.yaml, tiny 2D-ablation params, caching and granular params."""
+"""End to end: the repo's own dvc.yaml, tiny 2D-ablation params, caching and granular params (from the shared tiny
+run: adding a seed runs that seed's fits only)."""
 import json
 
 import imageio.v3 as iio
 import pandas as pd
 import pytest
 
-from tests.pipeline_utils import copy_repo, dvc, edit_params, ran_stages, stale_stages, tiny_params
+from tests.pipeline_utils import copy_run, dvc, edit_params, ran_stages, stale_stages
 
 pytestmark = pytest.mark.slow
 
 
-def test_ablate2d_pipeline(tmp_path):
-    repo = copy_repo(tmp_path / "repo")
-    edit_params(repo, lambda p: tiny_params(p, seeds=[0, 1]))
+def test_ablate2d_pipeline(tmp_path, tiny_run):
+    assert {"prepare_image", "ablate2d@pe-0", "ablate2d@nope-0", "table2d"} <= set(ran_stages(tiny_run.stdout))
+    repo = copy_run(tiny_run, tmp_path / "repo")
+    edit_params(repo, lambda p: p["ablate2d"].update(seeds=[0, 1]))
 
     first = dvc(repo, "repro", "table2d")
-    assert set(ran_stages(first.stdout)) == {"prepare_image", "ablate2d@pe-0", "ablate2d@pe-1", "ablate2d@nope-0",
-                                             "ablate2d@nope-1", "table2d"}
+    assert set(ran_stages(first.stdout)) == {"ablate2d@pe-1", "ablate2d@nope-1", "table2d"}   # seed 0 is cached
 
     table = pd.read_csv(repo / "reports/tables/ablation2d.csv")
     assert list(table["name"]) == ["pe", "nope"] and (table["seeds"] == 2).all()

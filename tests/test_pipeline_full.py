@@ -1,4 +1,5 @@
-"""End to end, the whole pipeline on tiny params through the repo's own dvc.yaml in a git repo:
+"""End to end, the whole pipeline on tiny params through the repo's own dvc.yaml in a git repo (the shared tiny
+run, one seed, then a second seed for the dynamic stages: only that seed's stages run):
 
 - pretrain -> weight maps -> fine-tuning with each pixel sampler -> the comparison table; then the user's workflow:
   edit a sampler knob, `dvc status` names only that sampler's runs, `dvc repro`, `dvc metrics diff` shows only theirs;
@@ -18,21 +19,22 @@ import pandas as pd
 import pytest
 
 from nerfpipe.reference import TABLE1
-from tests.pipeline_utils import copy_repo, dvc, edit_params, git_commit, ran_stages, stale_stages, tiny_params
+from tests.pipeline_utils import copy_run, dvc, edit_params, git_commit, ran_stages, stale_stages
 
 pytestmark = pytest.mark.slow
 
 
-def test_finetune_chain_and_sampler_knob_workflow(tmp_path):
-    repo = copy_repo(tmp_path / "repo")
-    def two_seeds_where_compared(p):          # the sampler comparison needs 2 seeds; the static and 2D stages one
-        tiny_params(p, seeds=[0, 1])
-        p["train_static"]["seeds"] = p["ablate2d"]["seeds"] = [0]
-    edit_params(repo, two_seeds_where_compared)
+def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
+    assert {"weightmap_mse@0", "weightmap_delta@0", "finetune_uniform@dnerf-0", "finetune_mse@dnerf-0",
+            "finetune_delta@tnerf-0", "eval_finetune"} <= set(ran_stages(tiny_run.stdout))
+    repo = copy_run(tiny_run, tmp_path / "repo")
+    # the sampler comparison needs 2 seeds (the static and 2D stages keep one): a second seed runs only its stages
+    edit_params(repo, lambda p: (p["pretrain"].update(seeds=[0, 1]), p["finetune"].update(seeds=[0, 1])))
     first = dvc(repo, "repro", "eval_finetune")
     stages = set(ran_stages(first.stdout))
-    assert {"weightmap_mse@0", "weightmap_mse@1", "weightmap_delta@0", "weightmap_delta@1", "finetune_uniform@dnerf-0",
-            "finetune_uniform@tnerf-1", "finetune_mse@dnerf-1", "finetune_delta@tnerf-0", "eval_finetune"} <= stages
+    assert {"pretrain@tnerf-1", "pretrain@dnerf-1", "weightmap_mse@1", "weightmap_delta@1",
+            "finetune_uniform@tnerf-1", "finetune_mse@dnerf-1", "finetune_delta@tnerf-1", "eval_finetune"} <= stages
+    assert not {s for s in stages if s.endswith(("-0", "@0"))}, stages               # seed 0 stays cached
 
     runs = {(m, s, seed) for m, s in (("dnerf", "uniform"), ("tnerf", "uniform"), ("dnerf", "mse"), ("tnerf", "delta"))
             for seed in (0, 1)}
@@ -61,7 +63,7 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path):
         img = iio.imread(repo / "reports/figures" / fig)
         assert img.ndim == 3 and min(img.shape[:2]) > 150 and img[..., :3].std() > 5, fig
 
-    git_commit(repo, "tiny run")
+    git_commit(repo, "two seeds")
     edit_params(repo, lambda p: p["weightmaps"]["mse"].update(exponent=1.0))
     mse_stages = {"weightmap_mse@0", "weightmap_mse@1", "finetune_mse@dnerf-0", "finetune_mse@dnerf-1"}
     assert stale_stages(repo, "eval_finetune") == mse_stages      # what reads the knob (the rest follows their outputs)
@@ -77,7 +79,8 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path):
 
     # ------------------------------------------------------------------ the rest of the pipeline and the report
     everything = dvc(repo, "repro")
-    assert {"table2d", "eval_static", "report"} <= set(ran_stages(everything.stdout))
+    ran = set(ran_stages(everything.stdout))
+    assert "report" in ran and not {s for s in ran if s.startswith(("ablate2d@", "train_static@"))}, ran
     assert dvc(repo, "status", "--json").stdout.strip() in ("{}", "")
     report = (repo / "reports/report.md").read_text()
     for link in re.findall(r"\]\((figures/[^)]+)\)", report):

@@ -1,26 +1,20 @@
 """End to end: scenes -> static NeRF variants -> dynamic pretrain -> evaluation, with tiny params through the repo's
-own dvc.yaml: a killed training stage resumes under `dvc repro` (not after a code change), the metrics are what the
-saved models score, editing one knob reruns only its dependents, and a scene rerun changes nothing downstream."""
+own dvc.yaml (each test starts from the shared tiny run): a killed training stage resumes under `dvc repro` (not
+after a code change), the metrics are what the saved models score, editing one knob reruns only its dependents, and
+a scene rerun changes nothing downstream."""
 import json
+from pathlib import Path
 
 import imageio.v3 as iio
 import numpy as np
 import pytest
 import torch
 
-from tests.pipeline_utils import (copy_repo, dvc, edit_params, lock_hash, ran_stages, stale_stages, tiny_params)
+from nerfpipe.overview import collect_runs
+from tests.pipeline_utils import copy_run, dvc, edit_params, lock_hash, ran_stages, stale_stages
 
 pytestmark = pytest.mark.slow
 CPU = torch.device("cpu")
-
-
-def _tiny(p):
-    tiny_params(p)
-    p["train_static"]["variants"] = {
-        "nerf5d": {"field": "nerf5d", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8,
-                   "fine_network": True},
-        "nerf3d": {"field": "nerf3d"},
-        "nerf5d_nope": {"field": "nerf5d_nope", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8}}
 
 
 def _independent_scores(repo, run_dir, scene_dir, test_split, dynamic):
@@ -34,20 +28,20 @@ def _independent_scores(repo, run_dir, scene_dir, test_split, dynamic):
     return float(np.mean(-10 * np.log10(mse)))
 
 
-def test_nerf_pipeline_resume_granular_params_and_cache(tmp_path):
-    repo = copy_repo(tmp_path / "repo")
-    edit_params(repo, _tiny)
-
+def test_nerf_pipeline_resume_granular_params_and_cache(tmp_path, tiny_run):
+    assert {"train_static@nerf5d-0", "train_static@nerf3d-0", "train_static@nerf5d_nope-0", "eval_static",
+            "pretrain@tnerf-0", "pretrain@dnerf-0", "eval_pretrain"} <= set(ran_stages(tiny_run.stdout))
+    repo = copy_run(tiny_run, tmp_path / "repo")
+    # a new value of one member's knob: that member trains anew (nothing cached has it) and is killed midway
+    edit_params(repo, lambda p: p["train_static"]["variants"]["nerf5d_nope"].update(n_fine=6))
     dvc(repo, "repro", "capacity_choice")          # upstream, uninterrupted: the stop below is for the training stage
-    killed = dvc(repo, "repro", "train_static@nerf5d-0", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
+    killed = dvc(repo, "repro", "train_static@nerf5d_nope-0", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
     assert killed.returncode != 0
     assert "stopped after the checkpoint of step 4" in killed.stdout + killed.stderr
 
     full = dvc(repo, "repro", "eval_static", "eval_pretrain")
-    assert "resuming from checkpoints/train_static/nerf5d-0/checkpoint.pt at step 4" in full.stdout
-    assert set(ran_stages(full.stdout)) >= {"train_static@nerf5d-0", "train_static@nerf3d-0",
-                                            "train_static@nerf5d_nope-0", "eval_static", "pretrain@tnerf-0",
-                                            "pretrain@dnerf-0", "eval_pretrain"}
+    assert "resuming from checkpoints/train_static/nerf5d_nope-0/checkpoint.pt at step 4" in full.stdout
+    assert set(ran_stages(full.stdout)) == {"train_static@nerf5d_nope-0", "eval_static"}      # the rest is cached
     assert not (repo / "checkpoints").exists()          # resume scratch is dropped once a run has its outputs
     for name in ("nerf5d", "nerf3d", "nerf5d_nope"):
         m = json.loads((repo / f"metrics/static/{name}-0.json").read_text())
@@ -89,10 +83,8 @@ def test_nerf_pipeline_resume_granular_params_and_cache(tmp_path):
         "train_static@nerf3d-0", "eval_static", "pretrain@dnerf-0", "eval_pretrain", "capacity_choice"}
 
 
-def test_model_auto_trains_the_capacity_choice_and_only_it_reruns(tmp_path):
-    repo = copy_repo(tmp_path / "repo")
-    edit_params(repo, _tiny)
-    dvc(repo, "repro", "eval_static")
+def test_model_auto_trains_the_capacity_choice_and_only_it_reruns(tmp_path, tiny_run):
+    repo = copy_run(tiny_run, tmp_path / "repo")
     table = (repo / "reports/tables/capacity.csv").read_text().splitlines()
     assert table[0].startswith("group,candidate") and len(table) == 1 + 4      # 2 candidates x 2 scenes
     marker = (repo / "runs/capacity/members/train_static/nerf3d.json").read_bytes()
@@ -118,9 +110,9 @@ def test_model_auto_trains_the_capacity_choice_and_only_it_reruns(tmp_path):
     assert best["choice"] == best["best"]
 
 
-def test_a_code_change_retrains_from_step_zero(tmp_path):
-    repo = copy_repo(tmp_path / "repo")
-    edit_params(repo, _tiny)
+def test_a_code_change_retrains_from_step_zero(tmp_path, tiny_run):
+    repo = copy_run(tiny_run, tmp_path / "repo")
+    edit_params(repo, lambda p: p["pretrain"]["models"]["tnerf"].update(time_freqs=3))    # nothing cached has it
     dvc(repo, "repro", "capacity_choice")
     killed = dvc(repo, "repro", "pretrain@tnerf-0", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
     assert "stopped after the checkpoint of step 4" in killed.stdout + killed.stderr
@@ -134,11 +126,10 @@ def test_a_code_change_retrains_from_step_zero(tmp_path):
     assert summary["resumed_from"] == 0 and summary["steps"] == 6
 
 
-def test_members_removed_added_and_renamed_run_end_to_end_and_write_only_theirs(tmp_path):
-    repo = copy_repo(tmp_path / "repo")
+def test_members_removed_added_and_renamed_run_end_to_end_and_write_only_theirs(tmp_path, tiny_run):
+    repo = copy_run(tiny_run, tmp_path / "repo")          # every default member has run and is committed
 
     def fewer_members(p):
-        tiny_params(p)
         p["train_static"]["variants"] = {"n3": {"field": "nerf3d"}}          # three removed, one renamed
         # tnerf removed, a new name added
         p["pretrain"]["models"] = {"dnerf": p["pretrain"]["models"]["dnerf"], "t2": {"field": "tnerf", "time_freqs": 4}}
@@ -150,8 +141,17 @@ def test_members_removed_added_and_renamed_run_end_to_end_and_write_only_theirs(
     dvc(repo, "repro", "eval_static", "eval_pretrain", "eval_finetune")
     assert sorted(f.name for f in (repo / "metrics/static").glob("*.json")) == ["n3-0.json"]
     assert sorted(f.name for f in (repo / "metrics/pretrain").glob("*.json")) == ["dnerf-0.json", "t2-0.json"]
-    assert sorted(f.name for f in (repo / "metrics/finetune").glob("*.json")) == [
-        "dnerf-delta-0.json", "dnerf-mse-0.json", "dnerf-uniform-0.json", "t2-uniform-0.json"]
-    assert sorted((repo / "runs/train_static").iterdir()) == [repo / "runs/train_static/n3-0"]
+    finetune = ["dnerf-delta-0.json", "dnerf-mse-0.json", "dnerf-uniform-0.json", "t2-uniform-0.json"]
+    assert sorted(f.name for f in (repo / "metrics/finetune_perceptual").glob("*.json")) == finetune
+    shown = json.loads(dvc(repo, "metrics", "show", "--json").stdout)
+    files = {path for rev in shown.values() for path in rev.get("data", {})}
+    assert sorted(Path(f).name for f in files if f.startswith("metrics/finetune/")) == finetune
+    # DVC leaves the outputs of removed stages in the workspace (tnerf-delta-0.json is still there); the report's
+    # run collection reads only the runs eval_finetune evaluated
+    assert (repo / "metrics/finetune/tnerf-delta-0.json").is_file()
+    runs = collect_runs(repo / "metrics")
+    assert set(runs[runs["group"] == "dynamic fine-tune"]["method"]) == {"dnerf-delta", "dnerf-mse", "dnerf-uniform",
+                                                                         "t2-uniform"}
+    assert set(runs[runs["group"] == "static NeRF"]["method"]) == {"n3"}
     assert (repo / "reports/tables/static.csv").read_text().splitlines()[1].startswith("n3,")
     assert dvc(repo, "status", "eval_static", "eval_pretrain", "eval_finetune", "--json").stdout.strip() in ("{}", "")

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from nerfpipe.sweeps import experiment_rows, load_sweep
-from tests.pipeline_utils import copy_repo, dvc, edit_params, env_for, git_commit, ran_stages, tiny_params
+from tests.pipeline_utils import copy_repo, copy_run, dvc, edit_params, env_for, git_commit, ran_stages
 
 pytestmark = pytest.mark.slow
 
@@ -23,13 +23,11 @@ def _metrics(repo):
     return {path: data for rev in shown.values() for path, data in rev.get("data", {}).items()}
 
 
-def test_run_cache_through_a_local_remote(tmp_path):
-    a = copy_repo(tmp_path / "a")
-    edit_params(a, tiny_params)
+def test_run_cache_through_a_local_remote(tmp_path, tiny_run):
+    assert "pretrain@tnerf-0" in ran_stages(tiny_run.stdout)
+    a = copy_run(tiny_run, tmp_path / "a")
     dvc(a, "remote", "add", "-d", "shared", str(tmp_path / "remote"))
-    first = dvc(a, "repro", "eval_pretrain")
-    assert "pretrain@tnerf-0" in ran_stages(first.stdout)
-    git_commit(a, "tiny run")
+    git_commit(a, "a remote")
     dvc(a, "push", "--run-cache")
     # a second value of a knob, run and pushed to the run-cache, but not committed
     edit_params(a, lambda p: p["pretrain"]["train"].update(lr=2e-3))
@@ -38,9 +36,8 @@ def test_run_cache_through_a_local_remote(tmp_path):
 
     b = tmp_path / "b"
     subprocess.run(["git", "clone", "-q", str(a), str(b)], check=True)
-    # the whole run-cache with the objects it names; --allow-missing: this tiny dvc.lock has no entry for the
-    # stages that were never run (a full run's lock has them all, and plain `dvc pull --run-cache` does)
-    dvc(b, "pull", "--run-cache", "--allow-missing")
+    # the whole run-cache, and the objects of the clone's dvc.lock
+    dvc(b, "pull", "--run-cache")
     again = dvc(b, "repro", "eval_pretrain")
     assert ran_stages(again.stdout) == [] and "Data and pipelines are up to date" in again.stdout
     assert _metrics(b) == _metrics_at_head(a, tmp_path)
@@ -61,15 +58,13 @@ def _metrics_at_head(repo, tmp_path):
     return rev["data"]
 
 
-def test_a_named_sweep_runs_as_queued_experiments_and_travels_by_exp_push_and_pull(tmp_path):
+def test_a_named_sweep_runs_as_queued_experiments_and_travels_by_exp_push_and_pull(tmp_path, tiny_run):
     origin = tmp_path / "origin.git"
     subprocess.run(["git", "init", "-q", "--bare", str(origin)], check=True)
-    repo = copy_repo(tmp_path / "repo")
-    edit_params(repo, lambda p: tiny_params(p, seeds=[0]))
+    repo = copy_run(tiny_run, tmp_path / "repo")                 # the baseline: the whole tiny pipeline, committed
     (repo / "sweeps.yaml").write_text("tiny_mix:\n  target: eval_finetune\n  set: ['finetune.delta.mix=0.2,0.8']\n")
     dvc(repo, "remote", "add", "-d", "shared", str(tmp_path / "remote"))
-    dvc(repo, "repro", "eval_finetune")
-    git_commit(repo, "baseline")
+    git_commit(repo, "a sweep and a remote")
     _git(repo, "remote", "add", "origin", str(origin))
     _git(repo, "push", "-q", "origin", "HEAD:refs/heads/main")
     dvc(repo, "push")
@@ -93,8 +88,8 @@ def test_a_named_sweep_runs_as_queued_experiments_and_travels_by_exp_push_and_pu
     there = experiment_rows(json.loads(dvc(other, "exp", "show", "--json").stdout),
                             load_sweep("tiny_mix", repo / "sweeps.yaml"))
     assert sorted(there["tnerf-delta.psnr"]) == pytest.approx(sorted(table["tnerf-delta.psnr"]), abs=1e-4)  # table: 4 dp
-    # `dvc exp apply` would check out every stage and stop on those this tiny lock lacks (a full run's lock has
-    # them all); a branch of the experiment and a pull that allows the missing ones get the same files
+    # a branch of the experiment and a pull get its files there (the experiment ran eval_finetune's chain only:
+    # --allow-missing passes over outputs of the baseline that were never pushed from the experiment)
     dvc(other, "exp", "branch", names[1], "swept")
     _git(other, "checkout", "-q", "swept")
     dvc(other, "pull", "--allow-missing")
