@@ -6,7 +6,7 @@
 
 data:
   image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
-  image_size: 48            # the 2D fit's image is resized to image_size x image_size
+  image_size: 40            # the 2D fit's image is resized to image_size x image_size
   static:
     source: procedural      # or ../shared/datasets/nerf_synthetic/lego (read in place, loaded at `resolution`)
     resolution: 100
@@ -86,7 +86,8 @@ train_static:
     nerf3d:      {field: nerf3d}
     nerf5d_nope: {field: nerf5d_nope}
     # the report's point sampling on the same field: stratified 32 + hierarchical 32 through one network
-    nerf5d_hier: {field: nerf5d, point_sampler: hierarchical, n_coarse: 16, n_fine: 16}
+    # the report's hierarchical sampling (64 + 128 samples there): one line away; here it costs 3x a default member
+    # nerf5d_hier: {field: nerf5d, point_sampler: hierarchical, n_coarse: 16, n_fine: 16}
 
 eval_static:
   precision: auto
@@ -178,7 +179,7 @@ finetune:                   # continue each pretrained model with a pixel sample
 eval_finetune:
   frame: 0                  # the test frame of the figures
   crop: 48                  # side of the crop around the moving part (px): figures and the *_moving metrics
-  perceptual: [msssim, vif, detail]   # scored here on every evaluation step's saved renders
+  perceptual: [msssim, detail]   # scored here on every evaluation step's saved renders
 
 stability:                  # where methods fail: short runs with the learning rate (and its final value) scaled
   steps: 150
@@ -206,7 +207,6 @@ capacity:                   # right-sizing: every candidate trains `steps` steps
     member: tnerf           # a member of pretrain.models
     candidates:
       tiny:     {depth: 2, width: 64, xyz_freqs: 6}
-      small:    {depth: 3, width: 96}
       default:  {}
 
 report:                     # presentation only: editing these reruns only the report stage
