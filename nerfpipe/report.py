@@ -355,10 +355,12 @@ def speed_section(inp: Inputs, levels: tuple[float, ...], dpi: int, width: float
         return []
     overview.plot_speed_accuracy(runs, inp.figures / "overview" / "speed_accuracy.png", dpi=dpi, width=width)
     logs = {}
-    for stage, group in (("ablate2d", "2D"), ("train_static", "static"), ("pretrain", "pretrain")):
+    for stage, group, runs_group in (("ablate2d", "2D", "2D fit (Table 1)"), ("train_static", "static", "static NeRF"),
+                                     ("pretrain", "pretrain", "dynamic pretrain")):
+        current = set(runs.loc[runs["group"] == runs_group, "run"])     # not the logs of removed members
         for d in sorted((inp.logs / stage).glob("*")):
-            method = d.name.rsplit("-", 1)[0]
-            logs.setdefault(f"{group}: {method}", []).append(d)
+            if d.name in current:
+                logs.setdefault(f"{group}: {d.name.rsplit('-', 1)[0]}", []).append(d)
     table = overview.time_to_psnr(logs, levels)
     return ["## 5. Speed against accuracy, across the pipeline", "",
             "Every trained run: mean training seconds (log axis) against mean test PSNR, one marker per experiment, "

@@ -16,8 +16,8 @@ def _inputs(tmp_path) -> Inputs:
     return inp
 
 
-def _metric(inp, group, name, **values):
-    path = inp.metrics / group / f"{name}.json"
+def _metric(inp, group, run, **values):
+    path = inp.metrics / group / f"{run}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(values))
 
@@ -90,3 +90,20 @@ def test_speed_ratios_say_slower_when_they_are(tmp_path):
                        samples_per_ray=96.0, render_seconds_per_view=1.6, **common)]).to_csv(
         inp.tables / "static.csv", index=False)
     assert "300 vs 240 s of training (1.2x slower)" in build_report(inp, {})
+
+
+def test_time_to_psnr_reads_only_the_logs_of_current_runs(tmp_path):
+    # a member removed from params.yaml leaves its DVCLive logs behind; the table must not list it
+    from nerfpipe.tracking import PLOTS
+    inp = _inputs(tmp_path)
+    for run, psnrs in (("nerf5d-0", (12.0, 16.0)), ("gone-0", (15.5, 19.0))):
+        series = inp.logs / "train_static" / run / PLOTS / "val"
+        series.mkdir(parents=True)
+        for key, values in (("psnr", psnrs), ("train_seconds", (10.0, 20.0))):
+            rows = "".join(f"{(i + 1) * 10}\t{v}\n" for i, v in enumerate(values))
+            (series / f"{key}.tsv").write_text(f"step\t{key}\n{rows}")
+    _metric(inp, "static", "nerf5d-0", name="nerf5d", seed=0, train_seconds=20.0, psnr=16.0, psnr_min_view=15.0,
+            worst_view=0, ssim=0.5, grid_fallbacks=0, final_val_opacity=0.3, field="nerf5d", point_sampler="occupancy")
+    text = build_report(inp, {}, psnr_levels=(15.0,))
+    assert "| static: nerf5d | 20 s |" in text
+    assert "static: gone" not in text
