@@ -39,7 +39,8 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
         p[stage]["seeds"] = seeds
         p[stage]["train"].update(TINY_TRAIN)
         p[stage]["defaults"].update(TINY_FIELD)
-    p["train_static"]["variants"]["nerf5d_hier"].update(n_coarse=8, n_fine=8)
+    if "nerf5d_hier" in p["train_static"]["variants"]:         # commented out in the default params
+        p["train_static"]["variants"]["nerf5d_hier"].update(n_coarse=8, n_fine=8)
     p["pretrain"]["models"]["dnerf"].update(deform_depth=2, deform_width=16)
     for stage in ("eval_static", "eval_pretrain"):
         p[stage].update(TINY_EVAL)

@@ -3,7 +3,6 @@ same numbers as an uninterrupted run (static, dynamic, fine-tuning), and a bad p
 check_params, before any training. (Cache restore after a whole run: tests/test_pipeline_full.py.)"""
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -11,9 +10,8 @@ import time
 
 import pytest
 import torch
-import yaml
 
-from tests.pipeline_utils import TinyRun, copy_repo, copy_run, dvc, edit_params, env_for, ran_stages, tiny_params
+from tests.pipeline_utils import copy_repo, dvc, edit_params, env_for, ran_stages, tiny_params
 
 pytestmark = pytest.mark.slow
 
@@ -43,16 +41,6 @@ def _kill_after_checkpoint(repo, target, checkpoint):
     return torch.load(checkpoint, weights_only=False)["step"]
 
 
-def _remove_outputs(repo, stage):
-    """Delete what ``stage`` wrote (its outs in dvc.lock), as if it had never run."""
-    for out in yaml.safe_load((repo / "dvc.lock").read_text())["stages"][stage]["outs"]:
-        path = repo / out["path"]
-        if path.is_dir():
-            shutil.rmtree(path)
-        else:
-            path.unlink(missing_ok=True)
-
-
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """The same params run without interruption: what the killed runs must reproduce."""
@@ -68,9 +56,10 @@ def reference(tmp_path_factory):
     ("finetune_mse@dnerf-0", "runs/finetune/dnerf-mse-0", "checkpoints/finetune/dnerf-mse-0/checkpoint.pt"),
 ])
 def test_a_sigkilled_training_stage_resumes_to_the_uninterrupted_result(tmp_path, reference, stage, run, checkpoint):
-    # the reference's inputs, without the stage's outputs and without the run-cache that would restore them
-    repo = copy_run(TinyRun(reference, ""), tmp_path / "repo", run_cache=False)
-    _remove_outputs(repo, stage)
+    repo = copy_repo(tmp_path / "repo")
+    edit_params(repo, _longer)
+    if stage.startswith("finetune"):
+        dvc(repo, "repro", "pretrain@dnerf-0", "weightmap_mse@0")     # the fine-tuning run's inputs, uninterrupted
     killed_at = _kill_after_checkpoint(repo, stage, repo / checkpoint)
     resumed = dvc(repo, "repro", stage)
     assert f"resuming from {checkpoint} at step {killed_at}" in resumed.stdout
