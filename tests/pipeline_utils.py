@@ -81,13 +81,10 @@ class TinyRun:
     stdout: str
 
 
-def copy_run(run: TinyRun, dest: Path, run_cache: bool = True) -> Path:
+def copy_run(run: TinyRun, dest: Path) -> Path:
     """A copy of ``run.repo`` with its git history, dvc.lock, outputs and DVC cache: a test starts from its results
-    and runs only what its own edits make stale. ``run_cache=False`` drops the run-cache, so that a stage whose
-    outputs are removed retrains instead of being restored."""
+    and runs only what its own edits make stale."""
     shutil.copytree(run.repo, dest, symlinks=True)
-    if not run_cache:
-        shutil.rmtree(dest / ".dvc" / "cache" / "runs", ignore_errors=True)
     return dest
 
 
