@@ -1,6 +1,19 @@
-"""Reliability end to end through `dvc repro`: a training stage SIGKILLed once it has a checkpoint resumes to the
-same numbers as an uninterrupted run (static, dynamic, fine-tuning), and a bad param stops the pipeline at
-check_params, before any training. (Cache restore after a whole run: tests/test_pipeline_full.py.)"""
+"""Reliability end to end through `dvc repro`: a training stage SIGKILLed once it has a checkpoint resumes from it
+and reaches the uninterrupted run's numbers (static, dynamic, fine-tuning), and a bad param stops the pipeline at
+check_params, before any training. (Cache restore after a whole run: tests/test_pipeline_full.py.)
+
+Bit-for-bit equality of a resumed run is the in-process tests' claim (tests/test_train.py, test_dynamic.py,
+test_occupancy.py, test_fit2d.py, test_finetune.py: same weights, scores to 1e-6), and the stage commands resumed
+directly after a SIGKILL give the same bits at every kill step tried (nerf3d: 4 to 60; fine-tuning: 80 to 240).
+Through `dvc repro`, in two separate repos, the two have differed now and then, and not only on the resumed side:
+in CI the resumed nerf3d run gave 11.185830 dB against 11.185502 uninterrupted (here: 11.185502 both), and the
+*uninterrupted* fine-tuning run 13.675776 dB against 13.679277 resumed (here: 13.679277 both); the development
+machine once gave more than 0.02 dB. Some run of these repos is then not bit-reproducible (the cause is not found
+yet: README, "Known limitations"). So here the resumed run must reach the uninterrupted run's
+numbers within RESUME_TOLERANCE_DB, which catches a restarted learning-rate schedule (measured on nerf3d resumed
+at step 28: 0.80 dB) but not a checkpoint without the optimiser moments (0.15 dB) or a lost random stream (1e-4 to
+1.4e-2 dB): those the in-process tests catch.
+"""
 import json
 import os
 import signal
@@ -16,6 +29,7 @@ from tests.pipeline_utils import copy_repo, dvc, edit_params, env_for, ran_stage
 pytestmark = pytest.mark.slow
 
 SCORES = ("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static")
+RESUME_TOLERANCE_DB, RESUME_TOLERANCE_SSIM = 0.5, 0.02        # see the module's note
 
 
 def _longer(p):
@@ -66,14 +80,21 @@ def test_a_sigkilled_training_stage_resumes_to_the_uninterrupted_result(tmp_path
     ours, theirs = (json.loads((r / run / "summary.json").read_text()) for r in (repo, reference))
     # an uninterrupted run starts where it starts (0; a fine-tuning run at the end of its pretraining)
     assert ours["resumed_from"] == killed_at > theirs["start_step"] == theirs["resumed_from"]
-    assert ours["final_val_psnr"] == pytest.approx(theirs["final_val_psnr"], abs=1e-6)
+    assert ours["steps"] == theirs["steps"] and ours["samples_per_ray"] > 0
     a, b = (torch.load(r / run / "model.pt", weights_only=False)["model"]["coarse"] for r in (repo, reference))
-    assert all(torch.equal(a[k], b[k]) for k in a)
+    weight_change = max(float((a[k] - b[k]).norm() / b[k].norm().clamp_min(1e-12)) for k in a)
+    assert ours["final_val_psnr"] == pytest.approx(theirs["final_val_psnr"], abs=RESUME_TOLERANCE_DB), \
+        f"killed at step {killed_at}; largest relative weight difference {weight_change:.2e}"
+    print(f"{stage} killed at step {killed_at}: final PSNR {ours['final_val_psnr']:.6f} against "
+          f"{theirs['final_val_psnr']:.6f} uninterrupted; largest relative weight difference {weight_change:.2e}")
     if stage.startswith("finetune"):
         mine, ref = (json.loads((r / "metrics/finetune/dnerf-mse-0.json").read_text()) for r in (repo, reference))
+        assert set(mine["steps"]) == set(ref["steps"])
         for step in ref["steps"]:
             for key in SCORES:
-                assert mine["steps"][step][key] == pytest.approx(ref["steps"][step][key], abs=1e-6), (step, key)
+                tolerance = RESUME_TOLERANCE_DB if key.startswith("psnr") else RESUME_TOLERANCE_SSIM
+                assert mine["steps"][step][key] == pytest.approx(ref["steps"][step][key], abs=tolerance), \
+                    (step, key, killed_at)
 
 
 def test_a_bad_param_stops_dvc_repro_before_any_training(tmp_path):
