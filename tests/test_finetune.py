@@ -8,7 +8,8 @@ from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
 from nerfpipe.data import load_scene
 from nerfpipe.finetune import finetune_run
 from nerfpipe.model import load_model
-from nerfpipe.train import STOP_AFTER_STEP_ENV, train_nerf
+from nerfpipe.train import train_nerf
+from tests.resume_utils import stopped_then_resumed
 
 CPU = torch.device("cpu")
 
@@ -31,11 +32,8 @@ def test_a_killed_mse_finetuning_run_resumes_to_the_same_weights_and_scores(tiny
                                     weights=weights, refresh_every=4,
                                     mse_map=MSEMapConfig(patch=4, precision="fp32", chunk=1024), progress=False)
     full, full_scores = run("full")
-    monkeypatch.setenv(STOP_AFTER_STEP_ENV, "12")     # after the step-9 evaluation and the step-8 map refresh
-    with pytest.raises(SystemExit, match="step 12"):
-        run("killed")
-    monkeypatch.delenv(STOP_AFTER_STEP_ENV)
-    resumed, resumed_scores = run("killed")
+    # stopped after the step-9 evaluation and the step-8 map refresh
+    resumed, resumed_scores = stopped_then_resumed(lambda: run("killed"), monkeypatch, 12)
     assert full.resumed_from == 6 and resumed.resumed_from == 12
     assert resumed_scores.keys() == full_scores.keys() == {9, 15}
     for step, scores in full_scores.items():
