@@ -6,7 +6,8 @@ gets oneDNN's default kernel cache (1024), as the code before the levers had.
 Levers (see LEVERS): padded network batches (nerfpipe.render.batching), in-place ReLU (nerfpipe.mlp), grid
 updates through the density head only (nerfpipe.render.occupancy), and the options tried and not kept: the grid
 re-estimating 1/4 of its cells per update, updating every 32 steps, 4096 rays per step for a quarter of the steps
-(learning rate x sqrt(4)), one thread. Asserts nothing.
+(learning rate x sqrt(4)), one thread, and `torch.compile` of the MLPs (inductor's C++ backend; where it cannot
+compile, the row records the error and the run goes on eagerly). Asserts nothing.
 
     python -m bench.levers [--models nerf5d tnerf dnerf] [--steps 1000] [--levers before "+pad" ...]
 """
@@ -32,23 +33,38 @@ from nerfpipe.render import batching, occupancy
 from nerfpipe.runtime import configure_runtime, pick_device
 from nerfpipe.train import train_nerf
 
+ORIGINAL_FORWARD = mlp.MLP.forward
+
 # name: (padded batches, in-place ReLU, density-only grid updates, grid update fraction, grid_update_every x,
-#        batch multiplier, threads); cumulative from "before" (the code without these levers) to "now".
+#        batch multiplier, threads, torch.compile of every MLP); cumulative from "before" (the code without these
+#        levers) to "now".
 LEVERS = {
-    "before": (False, False, False, 1.0, 1, 1, None),
-    "+pad": (True, False, False, 1.0, 1, 1, None),
-    "+pad+relu_": (True, True, False, 1.0, 1, 1, None),
-    "now (+density-only updates)": (True, True, True, 1.0, 1, 1, None),
-    "now, grid fraction 1/4": (True, True, True, 0.25, 1, 1, None),
-    "now, grid every 32 steps": (True, True, True, 1.0, 2, 1, None),
-    "now, 4096 rays, 1/4 steps": (True, True, True, 1.0, 1, 4, None),
-    "now, 1 thread": (True, True, True, 1.0, 1, 1, 1),
+    "before": (False, False, False, 1.0, 1, 1, None, False),
+    "+pad": (True, False, False, 1.0, 1, 1, None, False),
+    "+pad+relu_": (True, True, False, 1.0, 1, 1, None, False),
+    "now (+density-only updates)": (True, True, True, 1.0, 1, 1, None, False),
+    "now, grid fraction 1/4": (True, True, True, 0.25, 1, 1, None, False),
+    "now, grid every 32 steps": (True, True, True, 1.0, 2, 1, None, False),
+    "now, 4096 rays, 1/4 steps": (True, True, True, 1.0, 1, 4, None, False),
+    "now, 1 thread": (True, True, True, 1.0, 1, 1, 1, False),
+    "now, torch.compile": (True, True, True, 1.0, 1, 1, None, True),
 }
 
 
+def compile_mlps() -> str | None:
+    """Route every MLP's forward through torch.compile (state_dict keys unchanged); the error text if it cannot."""
+    try:
+        import torch._inductor  # noqa: F401  (fails early where inductor is unavailable)
+        mlp.MLP.forward = torch.compile(mlp.MLP.forward)
+        return None
+    except Exception as exc:           # a missing C++ compiler or backend: measure the eager step instead
+        return f"{type(exc).__name__}: {exc}"
+
+
 def run(params, name: str, lever: str, steps: int) -> dict:
-    pad, inplace, density_only, fraction, every_mult, batch_mult, threads = LEVERS[lever]
+    pad, inplace, density_only, fraction, every_mult, batch_mult, threads, compiled = LEVERS[lever]
     configure_runtime(threads)
+    compile_error = compile_mlps() if compiled else None
     batching.ENABLED, mlp.INPLACE_RELU, occupancy.DENSITY_ONLY = pad, inplace, density_only
     member, scene = setup(params, name)
     field = dataclasses.replace(member.field, grid_update_fraction=fraction)
@@ -62,12 +78,20 @@ def run(params, name: str, lever: str, steps: int) -> dict:
     test_cfg = dataclasses.replace(member.data, test_split=params["data"]["dynamic" if field.dynamic else "static"]["test_split"])
     test = load_split(test_cfg, scene, "test", dynamic=field.dynamic)
     out = Path(tempfile.mkdtemp(prefix="lever_"))
-    summary = train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False)
+    try:
+        summary = train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False)
+    except Exception as exc:           # inductor fails at the first call where it has no working compiler
+        if not compiled:
+            raise
+        compile_error = f"{type(exc).__name__}: {exc}"
+        mlp.MLP.forward = ORIGINAL_FORWARD
+        out = Path(tempfile.mkdtemp(prefix="lever_"))
+        summary = train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False)
     res, _ = evaluate_run(out, test, device, precision=train_cfg.precision, chunk=8192)
     return {"model": name, "lever": lever, "steps": train_cfg.steps, "batch_rays": train_cfg.batch_rays,
             "ms_per_step": summary.ms_per_step, "rays_per_second": train_cfg.batch_rays / summary.ms_per_step * 1e3,
             "train_seconds": summary.train_seconds, "psnr": res["psnr"], "ssim": res["ssim"],
-            "psnr_moving": res.get("psnr_moving")}
+            "psnr_moving": res.get("psnr_moving"), "compile_error": compile_error}
 
 
 def main() -> None:

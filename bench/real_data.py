@@ -36,15 +36,13 @@ def profile(name: str, args) -> tuple[dict, list[str]]:
     if name == "lego":
         return ({"data.static": dict(source=str(SHARED / "nerf_synthetic/lego"), resolution=args.resolution,
                                      test_split="test"),
-                 "train_static.train": train, "train_static.variants": {"nerf5d": {"field": "nerf5d", **field}},
+                 "train_static.train": train, "train_static.defaults": field,
+                 "train_static.variants": {"nerf5d": {"field": "nerf5d"}},
                  "eval_static": ev}, ["eval_static"])
     if name == "dnerf_lego":
         return ({"data.dynamic": dict(source=str(SHARED / "dnerf/lego"), resolution=args.resolution,
                                       test_split="val"),
-                 "pretrain.train": train,
-                 "pretrain.models": {"tnerf": {"field": "tnerf", **field, "time_freqs": 6},
-                                     "dnerf": {"field": "dnerf", **field, "time_freqs": 10, "deform_depth": args.depth,
-                                               "deform_width": 64}},
+                 "pretrain.train": train, "pretrain.defaults": field,   # params' own tnerf / dnerf entries
                  "eval_pretrain": ev}, ["eval_pretrain"])
     if name == "dnerf_lego_finetune":       # the report's two sampler comparisons on the real scene
         overrides, _ = profile("dnerf_lego", args)
@@ -89,7 +87,9 @@ def main() -> None:
         *parents, leaf = key.split(".")
         for p in parents:
             node = node[p]
-        node[leaf] = {**node[leaf], **value} if isinstance(value, dict) and leaf in ("static", "dynamic", "train") else value
+        # sections are edited key by key; member lists (variants, candidates) are replaced whole
+        merge = isinstance(value, dict) and isinstance(node.get(leaf), dict) and leaf not in ("variants", "candidates")
+        node[leaf] = {**node[leaf], **value} if merge else value
     (work / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
            "PYTHONPATH": str(work), "DVC_NO_ANALYTICS": "1"}

@@ -20,15 +20,18 @@ from nerfpipe.images import load_source_image
 from nerfpipe.reference import TABLE1
 from nerfpipe.runtime import configure_runtime, pick_device
 
-# name: (image, size, batch_size or 0 for the whole image per step, lr, lr_final)
+# name: (image, size, batch_size or 0 for the whole image per step, lr, lr_final). "default" is params.yaml's
+# (data.image_size 40, ablate2d.train batch 256, lr 1e-3 -> 1e-4, 40 epochs); the others change one or two of those.
 REGIMES = {
-    "default": ("astronaut", 128, 1024, 1e-3, 1e-4),
-    "64px": ("astronaut", 64, 1024, 1e-3, 1e-4),
-    "64px_full_batch": ("astronaut", 64, 0, 1e-3, 1e-4),
-    "full_batch": ("astronaut", 128, 0, 1e-3, 1e-4),
-    "batch4096": ("astronaut", 128, 4096, 1e-3, 1e-4),
-    "lr1e-4": ("astronaut", 128, 1024, 1e-4, 1e-5),
-    "64px_lr1e-4": ("astronaut", 64, 1024, 1e-4, 1e-5),
+    "default": ("astronaut", 40, 256, 1e-3, 1e-4),
+    "full_batch": ("astronaut", 40, 0, 1e-3, 1e-4),
+    "batch64": ("astronaut", 40, 64, 1e-3, 1e-4),
+    "lr3e-4": ("astronaut", 40, 256, 3e-4, 3e-5),
+    "lr1e-4": ("astronaut", 40, 256, 1e-4, 1e-5),
+    "batch64_lr3e-4": ("astronaut", 40, 64, 3e-4, 3e-5),
+    "64px": ("astronaut", 64, 256, 1e-3, 1e-4),
+    "64px_lr3e-4": ("astronaut", 64, 256, 3e-4, 3e-5),
+    "128px_batch1024": ("astronaut", 128, 1024, 1e-3, 1e-4),
 }
 
 
@@ -72,8 +75,8 @@ def main() -> None:
         out.append(r)
         print(f"{regime:<16} {r['image']:<10} {r['size']:>4} {r['batch_size']:>6} {r['lr']:>7.0e} {r['mae_db']:>7.2f} "
               f"{r['spearman']:>7.2f} {r['no_pe_drop_db']:>10.2f} {r['seconds']:>8.0f}", flush=True)
-    if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2))
+        if args.json:           # after every regime, so a stopped sweep keeps what it measured
+            Path(args.json).write_text(json.dumps(out, indent=2))
 
 
 if __name__ == "__main__":

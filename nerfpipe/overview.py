@@ -1,5 +1,6 @@
 """Views across the whole pipeline for the report: every trained run's training seconds against its test PSNR
-with the Pareto front of each experiment, and the seconds each method took to reach given validation PSNRs."""
+with the Pareto front of each experiment, the seconds each method took to reach given validation PSNRs, and our
+Table 1 against the reproduced report's."""
 from __future__ import annotations
 
 import math
@@ -77,6 +78,29 @@ def plot_speed_accuracy(runs: pd.DataFrame, out: str | Path, *, dpi: int, width:
     fig.tight_layout()
     save(fig, out, dpi=dpi)
     return means
+
+
+def plot_table1_fidelity(rows: pd.DataFrame, out: str | Path, *, dpi: int, width: float) -> None:
+    """Our Table 1 rows (``psnr``, ``psnr_std``) against the report's (``seed_psnr``), both in standard PSNR, one
+    labelled marker per row; on the diagonal a row matches the report."""
+    rows = rows.dropna(subset=["psnr", "seed_psnr"])
+    fig, ax = plt.subplots(figsize=(width * 0.55, width * 0.5))
+    ax.errorbar(rows["seed_psnr"], rows["psnr"], yerr=rows["psnr_std"].fillna(0) if "psnr_std" in rows else None,
+                fmt="s", ms=5, capsize=2, lw=0, elinewidth=1, color="C0", label="ours (mean ± std over seeds)")
+    for _, r in rows.iterrows():
+        ax.annotate(r["name"], (r["seed_psnr"], r["psnr"]), fontsize=7, xytext=(4, 2), textcoords="offset points")
+    lo = float(min(rows["seed_psnr"].min(), rows["psnr"].min())) - 1
+    hi = float(max(rows["seed_psnr"].max(), rows["psnr"].max())) + 1
+    ax.plot([lo, hi], [lo, hi], "--", color="0.5", lw=1, label="same as the report")
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(lo, hi)
+    ax.set_xlabel("the report's Table 1 PSNR (dB, standard: its value - 48.13)")
+    ax.set_ylabel("this run's PSNR (dB)")
+    ax.set_title("Table 1 rows: ours against the report's", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    save(fig, out, dpi=dpi)
 
 
 def time_to_psnr(log_dirs: dict[str, list[Path]], levels: tuple[float, ...]) -> pd.DataFrame:

@@ -120,7 +120,7 @@ def _line(label: str, verdict: str, diff: verdicts.Difference, metric: str) -> s
 
 # ------------------------------------------------------------------------------------------------- sections
 
-def ablation_section(inp: Inputs) -> list[str]:
+def ablation_section(inp: Inputs, dpi: int = 110, width: float = 9.0) -> list[str]:
     t = inp.table("ablation2d")
     if t is None:
         return ["_2D ablation table not found._", ""]
@@ -147,6 +147,9 @@ def ablation_section(inp: Inputs) -> list[str]:
                 f"**{mae:.2f} dB**, Spearman rank correlation **{rank:.2f}** (1 = the same order). The report does "
                 f"not say its image or batch regime; `bench/table1_regimes.py` measures which plausible regime comes "
                 f"closest (README).", ""]
+        overview.plot_table1_fidelity(matched, inp.figures / "overview" / "table1_fidelity.png", dpi=dpi,
+                                      width=width)
+        out += ["![Table 1 against the report](figures/overview/table1_fidelity.png)", ""]
     out += [_claim("2d_capacity"), ""]
     if not runs.empty:
         lines = []
@@ -477,7 +480,7 @@ def build_report(inp: Inputs, data: dict[str, str], *, psnr_levels: tuple[float,
              "Data: " + "; ".join(f"{k}: {v}" for k, v in data.items()) + ".", "",
              f"**How verdicts are reached.** {verdicts.RULE}", "",
              "![scenes](figures/scenes.png)", ""]
-    for section in (ablation_section(inp), static_section(inp), dynamic_section(inp), finetune_section(inp),
+    for section in (ablation_section(inp, dpi, width), static_section(inp), dynamic_section(inp), finetune_section(inp),
                     speed_section(inp, psnr_levels, dpi, width), stability_section(inp),
                     capacity_section(inp), sweep_section(inp)):
         lines += section

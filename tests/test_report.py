@@ -2,6 +2,7 @@
 both PSNR conventions, and every claim gets the verdict the rule gives for the per-seed numbers."""
 import json
 
+import imageio.v3 as iio
 import pandas as pd
 
 from nerfpipe.metrics import REPORT_PSNR_OFFSET_DB
@@ -49,6 +50,10 @@ def test_table1_of_the_report_stands_beside_ours_in_both_conventions(tmp_path):
     assert "no PE is the worst row: **holds**" in text
     assert "the size of the no-PE drop (l4 - nope): +13.00 dB ± 0.00 (se), 2 seeds here, 7.35 dB in the report" in text
     assert "Spearman rank correlation" in text
+    # the fidelity chart (ours against the report's rows) is drawn and linked
+    assert "](figures/overview/table1_fidelity.png)" in text
+    height, width = iio.imread(inp.figures / "overview" / "table1_fidelity.png").shape[:2]
+    assert height > 200 and width > 200
 
 
 def test_claims_of_the_samplers_get_paired_verdicts(tmp_path):
