@@ -51,20 +51,12 @@ LEVERS = {
 }
 
 
-def compile_mlps() -> str | None:
-    """Route every MLP's forward through torch.compile (state_dict keys unchanged); the error text if it cannot."""
-    try:
-        import torch._inductor  # noqa: F401  (fails early where inductor is unavailable)
-        mlp.MLP.forward = torch.compile(mlp.MLP.forward)
-        return None
-    except Exception as exc:           # a missing C++ compiler or backend: measure the eager step instead
-        return f"{type(exc).__name__}: {exc}"
-
-
 def run(params, name: str, lever: str, steps: int) -> dict:
     pad, inplace, density_only, fraction, every_mult, batch_mult, threads, compiled = LEVERS[lever]
     configure_runtime(threads)
-    compile_error = compile_mlps() if compiled else None
+    compile_error = None
+    if compiled:                        # every MLP's forward through inductor; state_dict keys stay the same
+        mlp.MLP.forward = torch.compile(ORIGINAL_FORWARD)
     batching.ENABLED, mlp.INPLACE_RELU, occupancy.DENSITY_ONLY = pad, inplace, density_only
     member, scene = setup(params, name)
     field = dataclasses.replace(member.field, grid_update_fraction=fraction)
@@ -80,7 +72,7 @@ def run(params, name: str, lever: str, steps: int) -> dict:
     out = Path(tempfile.mkdtemp(prefix="lever_"))
     try:
         summary = train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False)
-    except Exception as exc:           # inductor fails at the first call where it has no working compiler
+    except Exception as exc:           # inductor compiles lazily: without a working C++ compiler the first call fails
         if not compiled:
             raise
         compile_error = f"{type(exc).__name__}: {exc}"

@@ -120,7 +120,7 @@ def _line(label: str, verdict: str, diff: verdicts.Difference, metric: str) -> s
 
 # ------------------------------------------------------------------------------------------------- sections
 
-def ablation_section(inp: Inputs, dpi: int = 110, width: float = 9.0) -> list[str]:
+def ablation_section(inp: Inputs, dpi: int, width: float) -> list[str]:
     t = inp.table("ablation2d")
     if t is None:
         return ["_2D ablation table not found._", ""]

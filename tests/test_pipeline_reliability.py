@@ -8,8 +8,8 @@ directly after a SIGKILL give the same bits at every kill step tried (nerf3d: 4 
 Through `dvc repro`, in two separate repos, the two have differed now and then, and not only on the resumed side:
 in CI the resumed nerf3d run gave 11.185830 dB against 11.185502 uninterrupted (here: 11.185502 both), and the
 *uninterrupted* fine-tuning run 13.675776 dB against 13.679277 resumed (here: 13.679277 both); the development
-machine once gave more than 0.02 dB. Some run of these repos is then not bit-reproducible (the cause is not found
-yet: README, "Known limitations"). So here the resumed run must reach the uninterrupted run's
+machine once gave more than 0.02 dB. Most likely cause: MKL's AVX-512 code path, which is not run-to-run
+reproducible (README, "Known limitations": MKL_CBWR=AVX2,STRICT removes it in the 2D fit). So here the resumed run must reach the uninterrupted run's
 numbers within RESUME_TOLERANCE_DB, which catches a restarted learning-rate schedule (measured on nerf3d resumed
 at step 28: 0.80 dB) but not a checkpoint without the optimiser moments (0.15 dB) or a lost random stream (1e-4 to
 1.4e-2 dB): those the in-process tests catch.
