@@ -9,7 +9,7 @@ STAMP := $(VENV)/.nerfpipe-installed
 export DVC_NO_ANALYTICS := 1
 export PYTHONUNBUFFERED := 1
 
-.PHONY: setup repro test bench sweep clean-venv
+.PHONY: setup repro test bench sweep report-scale clean-venv
 NAME ?= delta_mix
 JOBS ?= 1
 
@@ -36,6 +36,27 @@ bench: setup
 # a named sweep of sweeps.yaml as queued DVC experiments; its table lands in reports/tables/sweep_$(NAME).csv
 sweep: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m nerfpipe.sweeps $(NAME) --jobs $(JOBS)
+
+# The report's architecture and schedule as one DVC experiment (README "The report's scale"; a GPU job): its 8x256
+# NeRF (skip at layer 5) with 64 coarse + 128 fine samples through a separate fine network, D-NeRF's 8x256
+# deformation network, the static variants trained 10k steps, pretraining to 50k and fine-tuning evaluated at
+# 100k / 140k / 190k (finetune.eval_at: multiples of the pretraining steps). The capacity candidates shallower than
+# the skip drop it.
+REPORT_SCALE := \
+	-S 'train_static.defaults.depth=8' -S 'train_static.defaults.width=256' -S 'train_static.defaults.skips=[4]' \
+	-S 'train_static.defaults.point_sampler=hierarchical' -S 'train_static.defaults.n_coarse=64' \
+	-S 'train_static.defaults.n_fine=128' -S 'train_static.defaults.fine_network=true' \
+	-S 'pretrain.defaults.depth=8' -S 'pretrain.defaults.width=256' -S 'pretrain.defaults.skips=[4]' \
+	-S 'pretrain.defaults.point_sampler=hierarchical' -S 'pretrain.defaults.n_coarse=64' \
+	-S 'pretrain.defaults.n_fine=128' -S 'pretrain.defaults.fine_network=true' \
+	-S 'pretrain.models.dnerf.deform_depth=8' -S 'pretrain.models.dnerf.deform_width=256' \
+	-S 'pretrain.models.dnerf.deform_skips=[4]' \
+	-S 'capacity.static.candidates.tiny.skips=[]' -S 'capacity.static.candidates.small.skips=[]' \
+	-S 'capacity.dynamic.candidates.tiny.skips=[]' \
+	-S 'train_static.train.steps=10000' -S 'pretrain.train.steps=50000' -S 'finetune.eval_at=[2.0,2.8,3.8]'
+
+report-scale: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc exp run -n report-scale $(REPORT_SCALE)
 
 clean-venv:
 	rm -rf $(VENV)

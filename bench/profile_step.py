@@ -7,6 +7,8 @@ lookup, selection), encode (positional encodings), mlp (field networks, forward)
 backward, optimizer; "other" is the rest of the step (loss, logging arithmetic, Python). Asserts nothing.
 
     python -m bench.profile_step [--models nerf5d tnerf dnerf] [--warmup 300] [--steps 48]
+    python -m bench.profile_step --models nerf5d --warmup 3 --steps 5 --field depth=8 width=256 'skips=[4]' \
+        point_sampler=hierarchical n_coarse=64 n_fine=128 fine_network=true     # the report's 5D NeRF
 """
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ import time
 from pathlib import Path
 
 import torch
+import yaml
 
 from nerfpipe import profiling
 from nerfpipe.config import load_params
@@ -66,9 +69,17 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=48)
     ap.add_argument("--batch-rays", type=int, default=None)
     ap.add_argument("--json", default=None, help="also write the results here")
+    ap.add_argument("--field", nargs="+", default=[], metavar="KEY=VALUE",
+                    help="field keys (YAML values) over train_static.defaults and pretrain.defaults")
     args = ap.parse_args()
     info = configure_runtime()
     params = load_params()
+    for item in args.field:
+        key, sep, value = item.partition("=")
+        if not sep:
+            ap.error(f"--field expects KEY=VALUE, got {item!r}")
+        for stage in ("train_static", "pretrain"):
+            params[stage]["defaults"][key] = yaml.safe_load(value)
     overrides = {} if args.batch_rays is None else {"batch_rays": args.batch_rays}
     results = []
     print(f"threads={info['threads']} torch={torch.__version__}")

@@ -4,12 +4,16 @@ a fixed subset of the test views at regular steps, then on every test view at th
     python -m bench.time_to_psnr lego                 # nerf_synthetic/lego, nerf5d, scored on its 200 test views
     python -m bench.time_to_psnr dnerf_lego tnerf     # dnerf/lego (val frames as test), T-NeRF
     python -m bench.time_to_psnr dnerf_lego dnerf     # ... D-NeRF
-    [--minutes 20] [--probe-views 8] [--evals 20] [--resolution 400] [--out bench/results/time_to_psnr.json]
+    [--minutes 20 | --steps N] [--probe-views 8] [--evals 20] [--resolution 400]
+    [--out bench/results/time_to_psnr.json]
+    python -m bench.time_to_psnr --table              # the results so far as a markdown table (README)
 
 The field and training knobs are the default params.yaml's (train_static / pretrain sections); the number of steps
-is set so that training takes about --minutes (from a 150-step probe of this machine's step time), so the learning
-rate decays over the whole budget. Prints minutes to 20 / 25 / 28 dB on the probe views, PSNR / SSIM on all test
-views at the end and seconds to render one view. Asserts nothing.
+is set so that training takes about --minutes, so the learning rate decays over the whole budget: from a probe run's
+step time between steps 200 and 600 (once the occupancy grid has pruned empty space the step is 2-3x faster than at
+the start), or exactly --steps where the step time keeps falling later (D-NeRF: 64 ms there, 33 ms over a whole
+run). Prints minutes to 20 / 25 / 28 dB on the probe views, PSNR / SSIM on all test views at the end and seconds to
+render one view. Asserts nothing.
 """
 from __future__ import annotations
 
@@ -66,6 +70,29 @@ class ProbeEval:
         pass
 
 
+class StepClock:
+    """Training seconds at chosen steps of the probe run."""
+    counts_as_training = False
+
+    def __init__(self, steps: tuple[int, ...]):
+        self.steps, self.seconds = set(steps), {}
+
+    def due(self, step: int) -> bool:
+        return step in self.steps
+
+    def __call__(self, ctx: StepContext) -> None:
+        self.seconds[ctx.step] = ctx.train_seconds
+
+    def state(self) -> dict:
+        return {}
+
+    def restore(self, state: dict) -> None:
+        pass
+
+
+PROBE_STEPS = (200, 600)
+
+
 def minutes_to(curve: list[dict], level: float) -> float:
     for point in curve:
         if point["psnr"] >= level:
@@ -73,17 +100,38 @@ def minutes_to(curve: list[dict], level: float) -> float:
     return math.nan
 
 
+def markdown_table(rows: list[dict]) -> str:
+    def minutes(v: float) -> str:
+        return "not reached" if math.isnan(v) else f"{v:.1f}"
+    lines = ["| scene, model | steps (ms/step) | min to 20 / 25 / 28 dB | PSNR / SSIM at the end (minutes) "
+             "| test views | s per view | peak RSS |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        reach = " / ".join(minutes(r[f"minutes_to_{int(level)}db"]) for level in LEVELS)
+        lines.append(f"| {r['scene']} {r['model']} | {r['steps']} ({r['ms_per_step']:.1f}) | {reach} | "
+                     f"{r['psnr']:.2f} / {r['ssim']:.3f} ({r['train_minutes']:.1f}) | {r['test_views']} | "
+                     f"{r['render_seconds_per_view']:.2f} | {r['peak_rss_mb'] / 1024:.1f} GB |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("scene", choices=list(SCENES))
+    ap.add_argument("scene", nargs="?", choices=list(SCENES))
     ap.add_argument("model", nargs="?", help="a member of the scene's training stage (default: its first)")
     ap.add_argument("--minutes", type=float, default=20.0)
+    ap.add_argument("--steps", type=int, default=None,
+                    help="train this many steps instead of the probe's estimate for --minutes (no probe run)")
     ap.add_argument("--resolution", type=int, default=400)
     ap.add_argument("--probe-views", type=int, default=8)
     ap.add_argument("--evals", type=int, default=20, help="probe evaluations over the budget")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=str(REPO / "bench/results/time_to_psnr.json"))
+    ap.add_argument("--table", action="store_true", help="print the results in --out as a markdown table and stop")
     args = ap.parse_args()
+    if args.table:
+        print(markdown_table(json.loads(Path(args.out).read_text())))
+        return
+    if args.scene is None:
+        ap.error("a scene is required (or --table)")
     folder, group, test_split, models = SCENES[args.scene]
     model_name = args.model or models[0]
     g = TRAINING_GROUPS[group]
@@ -100,15 +148,23 @@ def main() -> None:
     device = pick_device()
 
     with tempfile.TemporaryDirectory() as work:
-        short = dataclasses.replace(member.train, steps=150, eval_every=10 ** 9, checkpoint_every=10 ** 9)
-        ms = train_nerf(member.field, short, train, val, Path(work) / "probe", seed=args.seed, device=device,
-                        progress=False).ms_per_step
-        steps = int(args.minutes * 60e3 / ms)
+        if args.steps is None:
+            short = dataclasses.replace(member.train, steps=PROBE_STEPS[1], eval_every=10 ** 9,
+                                        checkpoint_every=10 ** 9)
+            clock = StepClock(PROBE_STEPS)
+            train_nerf(member.field, short, train, val, Path(work) / "probe", seed=args.seed, device=device,
+                       hooks=(clock,), progress=False)
+            ms = 1e3 * (clock.seconds[PROBE_STEPS[1]] - clock.seconds[PROBE_STEPS[0]]) / (PROBE_STEPS[1] -
+                                                                                          PROBE_STEPS[0])
+            steps = int(args.minutes * 60e3 / ms)
+            print(f"{args.scene} {model_name}: {ms:.1f} ms/step in the probe (steps {PROBE_STEPS[0]}-"
+                  f"{PROBE_STEPS[1]}) -> {steps} steps for {args.minutes:g} min", flush=True)
+        else:
+            steps = args.steps
+            print(f"{args.scene} {model_name}: {steps} steps (--steps)", flush=True)
         every = max(steps // args.evals, 1)
         cfg: NeRFTrainConfig = dataclasses.replace(member.train, steps=steps, eval_every=steps,
                                                    checkpoint_every=steps)
-        print(f"{args.scene} {model_name}: {ms:.1f} ms/step in the probe -> {steps} steps for {args.minutes:g} min",
-              flush=True)
         hook = ProbeEval(probe, every, device, cfg.precision, cfg.chunk)
         summary = train_nerf(member.field, cfg, train, val, Path(work) / "run", seed=args.seed, device=device,
                              hooks=(hook,), progress=False)

@@ -30,7 +30,8 @@ def collect(configs: dict[str, Fit2DModelConfig], seeds: tuple[int, ...], runs_d
         for seed in seeds:
             result = read_json(run_dir(runs_dir, name, seed) / "result.json")
             results[(name, seed)] = {k: result[k] for k in RESULT_KEYS}
-            write_json({"config": name, "seed": seed, **results[(name, seed)], "precision": result.get("precision", "")}, Path(metrics_dir) / f"{name}-{seed}.json")
+            write_json({"config": name, "seed": seed, **results[(name, seed)], "precision": result.get("precision", ""),
+                        "peak_rss_mb": result.get("peak_rss_mb", float("nan"))}, Path(metrics_dir) / f"{name}-{seed}.json")
     table = seed_table(results, ("psnr", "ssim"), ("psnr_report", "train_seconds"), ("params",))
     cfg_cols = pd.DataFrame([{"layers": c.layers, "width": c.width, "freqs": c.freqs, "pe": c.pe}
                              for c in configs.values()])

@@ -135,5 +135,6 @@ def run_metrics(model: str, kind: str, seed: int, summary: TrainSummary, results
             **{k: last[k] for k in keys}, "train_seconds": summary.train_seconds,
             "sampler_seconds": summary.sampler_seconds, "map_seconds": map_seconds,
             "sampler_fallback": summary.pixel_sampler.get("fallback"), "precision": summary.precision,
+            "peak_rss_mb": summary.peak_rss_mb,
             "steps": {str(step): {k: r.get(k, math.nan) for k in (*keys, "train_seconds", "sampler_seconds")}
                       for step, r in results.items()}}

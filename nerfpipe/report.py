@@ -352,6 +352,35 @@ def _sampler_claims(runs: pd.DataFrame) -> list[str]:
     return out
 
 
+MEMORY_BUDGET_MB = 2048
+
+
+def memory_table(metrics_dir: Path) -> pd.DataFrame:
+    """Per metrics group, the largest peak resident memory any of its runs recorded (``*peak_rss_mb`` keys: the
+    stage's whole process, data and rendering included) and which run and phase it was."""
+    rows = []
+    for group in sorted(p for p in metrics_dir.iterdir() if p.is_dir()):
+        peaks = [(v, f.stem, k) for f in sorted(group.glob("*.json")) for k, v in read_json(f).items()
+                 if k.endswith("peak_rss_mb") and isinstance(v, (int, float)) and not math.isnan(v)]
+        if peaks:
+            mb, run, key = max(peaks)
+            rows.append({"group": group.name, "runs": len({p[1] for p in peaks}), "peak_rss_mb": mb, "run": run,
+                         "phase": key.removesuffix("peak_rss_mb").rstrip("_") or "run"})
+    return pd.DataFrame(rows)
+
+
+def memory_lines(inp: Inputs) -> list[str]:
+    table = memory_table(inp.metrics)
+    if table.empty:
+        return []
+    worst = table.loc[table["peak_rss_mb"].idxmax()]
+    verdict = "within" if worst["peak_rss_mb"] <= MEMORY_BUDGET_MB else "over"
+    return ["Peak resident memory of each stage's process (its metrics' `*peak_rss_mb`), the largest run per "
+            f"group: the largest, {worst['peak_rss_mb']:.0f} MB ({worst['group']} {worst['run']}), is {verdict} "
+            f"the {MEMORY_BUDGET_MB} MB budget.", "",
+            markdown_table(table, ["group", "runs", "peak_rss_mb", "run", "phase"], {"peak_rss_mb": 0}), ""]
+
+
 def speed_section(inp: Inputs, levels: tuple[float, ...], dpi: int, width: float) -> list[str]:
     runs = overview.collect_runs(inp.metrics)
     if runs.empty:
@@ -371,7 +400,7 @@ def speed_section(inp: Inputs, levels: tuple[float, ...], dpi: int, width: float
             "views; compare within an experiment.", "", "![speed vs accuracy](figures/overview/speed_accuracy.png)",
             "", "Seconds of training until the logged PSNR (held-out views; the fitted image for the 2D fit) first "
             "reached each level, mean over the seeds that reached it:", "",
-            markdown_table(table, list(table.columns)), ""]
+            markdown_table(table, list(table.columns)), "", *memory_lines(inp)]
 
 
 def stability_section(inp: Inputs) -> list[str]:

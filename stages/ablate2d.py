@@ -12,7 +12,7 @@ from nerfpipe.fit2d import fit_image
 from nerfpipe.images import read_rgb_png, save_png
 from nerfpipe.runs import RunLayout
 from nerfpipe.runtime import pick_device
-from nerfpipe.utils import write_json
+from nerfpipe.utils import peak_rss_mb, write_json
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ def run(cfg: Ablate2DRun, args) -> None:
     save_png(out / "recon.png", result.recon)
     write_json({"name": args.config, "seed": args.seed, "psnr": result.psnr, "psnr_report": result.psnr_report,
                 "ssim": result.ssim, "params": result.params, "train_seconds": result.train_seconds,
-                "steps": result.steps, "precision": result.precision}, out / "result.json")
+                "steps": result.steps, "precision": result.precision, "peak_rss_mb": peak_rss_mb()}, out / "result.json")
     layout.drop_resume()     # only needed to resume a killed run
     print(f"ablate2d@{layout.run}: PSNR {result.psnr:.3f} dB (report convention {result.psnr_report:.2f}), "
           f"SSIM {result.ssim:.4f}, {result.params} params, {result.train_seconds:.1f} s")

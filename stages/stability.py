@@ -20,7 +20,7 @@ from nerfpipe.config.nerf import TRAINING_GROUPS, MemberRun, StabilityConfig, me
 from nerfpipe.data.from_config import load_split
 from nerfpipe.runtime import pick_device
 from nerfpipe.train import train_nerf
-from nerfpipe.utils import write_json
+from nerfpipe.utils import peak_rss_mb, write_json
 
 
 
@@ -83,6 +83,7 @@ def run(cfg: StabilityRun, args) -> None:
         result["outcome"] = "stalled"
     else:
         result["outcome"] = "trained"
+    result["peak_rss_mb"] = peak_rss_mb()
     write_json(result, Path("metrics/stability") / f"{name}.json")
     print(f"stability {name}: " + json.dumps(result))
 

@@ -19,7 +19,7 @@ from nerfpipe.data.from_config import load_split
 from nerfpipe.model import load_model
 from nerfpipe.runs import RunLayout
 from nerfpipe.runtime import autocast, pick_device
-from nerfpipe.utils import write_json
+from nerfpipe.utils import peak_rss_mb, write_json
 from nerfpipe.weightmap_figures import plot_delta_map
 from nerfpipe.weightmaps import delta_map, mask_scores, threshold_value
 
@@ -66,7 +66,8 @@ def run(cfg: DeltaMapRun, args) -> None:
     if train.masks is not None:
         scores.update(mask_scores(mask, train.masks))
     info = {"model": cfg.map.model, "seed": args.seed, "n_samples": cfg.map.n_samples,
-            "weighting": cfg.map.weighting, "method": cfg.map.threshold.method, **scores, "map_seconds": seconds}
+            "weighting": cfg.map.weighting, "method": cfg.map.threshold.method, **scores, "map_seconds": seconds,
+            "peak_rss_mb": peak_rss_mb()}
     write_json(info, out / "info.json")
     write_json({k: v for k, v in info.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
                Path("metrics/weightmaps") / f"delta-{args.seed}.json")

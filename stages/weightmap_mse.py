@@ -18,7 +18,7 @@ from nerfpipe.data.from_config import load_split
 from nerfpipe.model import load_model, render_views
 from nerfpipe.runs import RunLayout
 from nerfpipe.runtime import pick_device
-from nerfpipe.utils import write_json
+from nerfpipe.utils import peak_rss_mb, write_json
 from nerfpipe.weightmap_figures import plot_mse_map
 from nerfpipe.weightmaps import mse_weights
 
@@ -53,7 +53,8 @@ def run(cfg: MSEMapRun, args) -> None:
     out.mkdir(parents=True, exist_ok=True)
     np.save(out / "weights.npy", weights.astype(np.float32))
     write_json({"model": cfg.map.model, "seed": args.seed, "patch": cfg.map.patch, "exponent": cfg.map.exponent,
-                "frames": len(train), "height": train.H, "width": train.W, **stats, "map_seconds": seconds},
+                "frames": len(train), "height": train.H, "width": train.W, **stats, "map_seconds": seconds,
+                "peak_rss_mb": peak_rss_mb()},
                out / "info.json")
     plot_mse_map(weights.reshape(len(train), train.H, train.W), train.images, Path("reports/figures/weightmaps")
                  / f"mse-{args.seed}.png", seed=args.seed, patch=cfg.map.patch, exponent=cfg.map.exponent)

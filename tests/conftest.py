@@ -10,6 +10,18 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED_DATASETS = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
 
 
+class RecordingField:
+    """A field that records the number of points of every call, then defers to ``inner``."""
+
+    def __init__(self, inner):
+        self.inner, self.calls = inner, []
+        self.uses_directions, self.uses_time = inner.uses_directions, inner.uses_time
+
+    def __call__(self, x, d, t):
+        self.calls.append(x.shape[0])
+        return self.inner(x, d, t)
+
+
 @pytest.fixture
 def shared_datasets() -> Path:
     if not SHARED_DATASETS.is_dir():

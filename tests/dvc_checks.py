@@ -62,6 +62,25 @@ def stage_records(repo: Path) -> list[dict]:
     return out
 
 
+RESULT_FOLDERS = ("metrics", "reports")
+
+
+def orphan_results(repo: Path) -> list[str]:
+    """Files under metrics/ and reports/ that no stage of dvc.yaml writes (e.g. left behind by a removed sweep
+    candidate): they would show in `dvc metrics show` and in directory deps although no `dvc repro` makes them."""
+    from dvc.repo import Repo
+    with Repo(str(repo)) as r:
+        outs = [out.def_path.rstrip("/") for stage in r.index.stages for out in stage.outs]
+    problems = []
+    for folder in RESULT_FOLDERS:
+        for path in sorted((repo / folder).rglob("*")):
+            rel = path.relative_to(repo).as_posix()
+            if path.is_file() and path.name != ".gitignore" and not any(rel == o or rel.startswith(o + "/")
+                                                                          for o in outs):
+                problems.append(f"{rel}: no stage of dvc.yaml writes it")
+    return problems
+
+
 def _script(cmd: str) -> tuple[str, list[str]]:
     argv = shlex.split(cmd)
     if argv[:2] != ["python", "-m"]:

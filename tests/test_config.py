@@ -100,3 +100,36 @@ def test_every_stage_of_the_repo_builds_its_config_strictly():
     # configure() of every stage on the committed params.yaml: the full check of every knob, no data read
     from tests.dvc_checks import params_problems
     assert params_problems(REPO) == []
+
+
+def _report_scale_overrides() -> list[tuple[str, object]]:
+    """The `-S key=value` pairs of the Makefile's REPORT_SCALE, values parsed as DVC does (YAML)."""
+    import re
+    block = re.search(r"^REPORT_SCALE := (.*?)\n\n", (REPO / "Makefile").read_text(), re.S | re.M).group(1)
+    return [(k, yaml.safe_load(v)) for k, v in re.findall(r"-S '([^=']+)=([^']*)'", block)]
+
+
+def test_make_report_scale_sets_the_reports_network_and_schedule_and_passes_the_checks():
+    from nerfpipe.config import load_params
+    from nerfpipe.config.finetune import eval_steps
+    from nerfpipe.config.nerf import DYNAMIC_FIELDS, STATIC_FIELDS, member_run
+    from nerfpipe.config.pipeline import check_all
+    params = load_params(REPO / "params.yaml")
+    overrides = _report_scale_overrides()
+    assert len(overrides) >= 20
+    for key, value in overrides:
+        *parents, leaf = key.split(".")
+        node = params
+        for part in parents:
+            node = node[part]                       # a typo in the Makefile is a KeyError here
+        node[leaf] = value
+    check_all(params)
+    static = member_run(params, "train_static", "variants", "nerf5d", "data.static", STATIC_FIELDS)
+    dnerf = member_run(params, "pretrain", "models", "dnerf", "data.dynamic", DYNAMIC_FIELDS)
+    for field in (static.field, dnerf.field):
+        assert (field.depth, field.width, tuple(field.skips)) == (8, 256, (4,))
+        assert (field.point_sampler, field.n_coarse, field.n_fine, field.fine_network) == ("hierarchical", 64, 128,
+                                                                                           True)
+    assert (dnerf.field.deform_depth, dnerf.field.deform_width, tuple(dnerf.field.deform_skips)) == (8, 256, (4,))
+    assert dnerf.train.steps == 50_000 and static.train.steps == 10_000
+    assert eval_steps(tuple(params["finetune"]["eval_at"]), dnerf.train.steps) == (100_000, 140_000, 190_000)

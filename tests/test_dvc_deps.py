@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 from tests.conftest import REPO
-from tests.dvc_checks import dependency_problems, params_problems
+from tests.dvc_checks import dependency_problems, orphan_results, params_problems
 from tests.pipeline_utils import copy_repo
 
 
@@ -15,6 +15,18 @@ def test_every_stage_depends_on_its_import_closure():
 
 def test_every_stage_declares_exactly_the_params_it_reads():
     assert params_problems(REPO) == []
+
+
+def test_every_result_file_is_written_by_a_stage():
+    assert orphan_results(REPO) == []
+
+
+def test_a_left_over_metrics_file_is_caught(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    stray = repo / "metrics/capacity/dynamic-huge.json"
+    stray.parent.mkdir(parents=True, exist_ok=True)
+    stray.write_text("{}")
+    assert orphan_results(repo) == ["metrics/capacity/dynamic-huge.json: no stage of dvc.yaml writes it"]
 
 
 def test_a_removed_dependency_line_is_caught(tmp_path):

@@ -9,8 +9,10 @@ from nerfpipe.config import ConfigError, build
 from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
 from nerfpipe.data import load_scene
 from nerfpipe.model import load_model
-from nerfpipe.render import OccupancyGrid, grid_density_fn, occupancy_samples, ray_aabb, render_rays
+from nerfpipe.render import (OccupancyGrid, grid_density_fn, occupancy_samples, ray_aabb, render_image,
+                             render_rays)
 from nerfpipe.train import train_nerf
+from tests.conftest import RecordingField
 from tests.resume_utils import full_and_resumed
 
 CPU = torch.device("cpu")
@@ -114,6 +116,23 @@ def test_skipping_empty_cells_changes_nothing():
     torch.testing.assert_close(a["rgb"], b["rgb"], atol=1e-6, rtol=0)
     assert (a["acc"] > 0.5).sum() >= 10                                  # many rays do cross the ball
     assert b["samples_per_ray"].sum() < 0.5 * a["samples_per_ray"].sum()
+
+
+def test_a_dense_grid_renders_in_bounded_padded_slices(monkeypatch):
+    # A full grid keeps every sample: without autograd the field sees at most MAX_QUERY_ROWS (padded) points a call.
+    from nerfpipe.render import batching
+    g = torch.Generator().manual_seed(4)
+    rays_o = (torch.tensor([3.0, 0.0, 0.0]) + 0.3 * torch.randn(16, 16, 3, generator=g))
+    rays_d = (torch.tensor([-1.0, 0.0, 0.0]) + 0.2 * torch.randn(16, 16, 3, generator=g))
+    kw = dict(near=1.0, far=5.0, n_coarse=64, chunk=256, grid=OccupancyGrid(bound=1.0, resolution=16))
+    whole = RecordingField(_Ball())
+    ref = render_image(rays_o, rays_d, coarse=whole, **kw)
+    monkeypatch.setattr(batching, "MAX_QUERY_ROWS", 1024)
+    sliced = RecordingField(_Ball())
+    img = render_image(rays_o, rays_d, coarse=sliced, **kw)
+    assert max(whole.calls) > 4096 and max(sliced.calls) == 1024
+    torch.testing.assert_close(img["rgb"], ref["rgb"], atol=1e-6, rtol=0)
+    torch.testing.assert_close(img["acc"], ref["acc"], atol=1e-6, rtol=0)
 
 
 def test_occupancy_config_rejects_a_fine_pass():

@@ -8,6 +8,7 @@ import torch
 
 from nerfpipe.render import (hierarchical_samples, render_image, render_rays, sample_pdf, stratified_samples,
                              volume_render)
+from tests.conftest import RecordingField
 
 
 def _slab(sigma_val: float, length: float, n: int, d_norm: float = 1.0):
@@ -240,6 +241,25 @@ def test_render_image_chunks_match_one_batch():
     torch.testing.assert_close(img["rgb"].reshape(-1, 3), ref["fine"]["rgb"])
     torch.testing.assert_close(img["depth"].reshape(-1), ref["fine"]["depth"])
     assert not img["rgb"].requires_grad
+
+
+def test_render_without_autograd_queries_the_field_in_bounded_slices(monkeypatch):
+    from nerfpipe.render import batching
+    monkeypatch.setattr(batching, "MAX_QUERY_ROWS", 512)
+    g = torch.Generator().manual_seed(9)
+    rays_o = torch.randn(20, 20, 3, generator=g) * 0.2 + torch.tensor([0.0, 0.0, -3.0])
+    rays_d = torch.tensor([0.0, 0.0, 1.0]) + 0.1 * torch.randn(20, 20, 3, generator=g)
+    sliced = RecordingField(_ConstantSlabField())
+    img = render_image(rays_o, rays_d, near=1.0, far=5.0, coarse=sliced, times=0.5, n_coarse=32, n_fine=16,
+                       chunk=400)
+    assert max(sliced.calls) == 512                       # 400 rays x 32 (then 48) points, 512 at a time
+    assert sum(sliced.calls) == 400 * (32 + 48)
+    whole = RecordingField(_ConstantSlabField())                              # with autograd (training): one call per pass
+    ref = render_rays(rays_o.reshape(-1, 3), rays_d.reshape(-1, 3), near=1.0, far=5.0, coarse=whole,
+                      times=torch.full((400, 1), 0.5), n_coarse=32, n_fine=16, perturb=False)
+    assert whole.calls == [400 * 32, 400 * 48]
+    torch.testing.assert_close(img["rgb"].reshape(-1, 3), ref["fine"]["rgb"])
+    torch.testing.assert_close(img["depth"].reshape(-1), ref["fine"]["depth"])
 
 
 # ---------------------------------------------------------------- error messages

@@ -7,7 +7,7 @@ import pandas as pd
 
 from nerfpipe.metrics import REPORT_PSNR_OFFSET_DB
 from nerfpipe.reference import TABLE1
-from nerfpipe.report import Inputs, build_report, ratio_phrase
+from nerfpipe.report import Inputs, build_report, memory_lines, memory_table, ratio_phrase
 
 
 def _inputs(tmp_path) -> Inputs:
@@ -112,3 +112,20 @@ def test_time_to_psnr_reads_only_the_logs_of_current_runs(tmp_path):
     text = build_report(inp, {}, psnr_levels=(15.0,))
     assert "| static: nerf5d | 20 s |" in text
     assert "static: gone" not in text
+
+
+def test_memory_table_finds_each_groups_largest_peak_and_the_report_flags_the_budget(tmp_path):
+    runs = {"static/nerf5d-0": {"train_peak_rss_mb": 900.0, "eval_peak_rss_mb": 950.0},
+            "static/nerf5d-1": {"train_peak_rss_mb": 2300.0, "eval_peak_rss_mb": float("nan")},
+            "finetune/tnerf-delta-0": {"peak_rss_mb": 700.0, "psnr": 20.0},
+            "weightmaps/delta-0": {"iou": 0.5}}
+    for name, values in runs.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / f"{name}.json").write_text(json.dumps(values))
+    table = memory_table(tmp_path).set_index("group")
+    assert list(table.index) == ["finetune", "static"]            # weightmaps records no memory
+    assert table.loc["static", "peak_rss_mb"] == 2300.0 and table.loc["static", "run"] == "nerf5d-1"
+    assert table.loc["static", "phase"] == "train" and table.loc["finetune", "phase"] == "run"
+    assert table.loc["static", "runs"] == 2
+    text = "\n".join(memory_lines(Inputs(metrics=tmp_path)))
+    assert "2300 MB (static nerf5d-1), is over the 2048 MB budget" in text

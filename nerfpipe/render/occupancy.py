@@ -10,7 +10,7 @@ import torch
 from torch import nn
 
 from ..checks import check_tensor
-from .batching import call_padded
+from .batching import query_field
 from .point_sampling import ray_bounds, stratified_samples, uniform_like
 
 
@@ -167,10 +167,10 @@ def grid_density_fn(field, uses_time: bool, generator: torch.Generator | None = 
     def density(x: torch.Tensor) -> torch.Tensor:
         t = uniform_like((x.shape[0], 1), x, generator) if uses_time else None
         if DENSITY_ONLY and hasattr(field, "density"):
-            return call_padded(lambda x_, d_, t_: (None, field.density(x_, t_)), x, None, t)[1]
+            return query_field(lambda x_, d_, t_: (None, field.density(x_, t_)), x, None, t)[1]
         d = torch.zeros_like(x)
         d[:, 2] = -1.0
-        return call_padded(field, x, d if field.uses_directions else None, t)[1]
+        return query_field(field, x, d if field.uses_directions else None, t)[1]
     return density
 
 

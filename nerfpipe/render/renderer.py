@@ -7,7 +7,7 @@ import torch
 
 from ..checks import check_tensor
 from ..runtime import autocast
-from .batching import call_padded
+from .batching import query_field
 from .occupancy import OccupancyGrid, occupancy_samples
 from .point_sampling import hierarchical_samples, stratified_samples
 from .volume import volume_render
@@ -33,7 +33,7 @@ def _query(field: Field, t_samples: torch.Tensor, rays_o: torch.Tensor, rays_d: 
     tt = times[:, None, :].expand(n_rays, n_samples, 1).reshape(-1, 1) if field.uses_time else None
     # Only the field's MLPs run under autocast; fields encode in fp32 and return fp32, compositing is fp32.
     with autocast(rays_o.device, precision):
-        rgb, sigma = field(x, d, tt)
+        rgb, sigma = query_field(field, x, d, tt, pad=False)
     return points, rgb.float().reshape(n_rays, n_samples, 3), sigma.float().reshape(n_rays, n_samples)
 
 
@@ -57,7 +57,7 @@ def _grid_pass(field, grid: OccupancyGrid, rays_o, rays_d, viewdirs, times, near
         d = viewdirs[:, None, :].expand(n_rays, n_samples, 3)[keep] if field.uses_directions else None
         tt = times[:, None, :].expand(n_rays, n_samples, 1)[keep] if field.uses_time else None
     with autocast(rays_o.device, precision):
-        rgb_kept, sigma_kept = call_padded(field, x, d, tt)   # also for M == 0: the loss stays in the graph
+        rgb_kept, sigma_kept = query_field(field, x, d, tt)   # also for M == 0: the loss stays in the graph
     with phase("composite"):
         sigma = torch.zeros_like(t).masked_scatter(keep, sigma_kept.float())
         rgb = torch.zeros_like(points).masked_scatter(keep[..., None].expand_as(points), rgb_kept.float())

@@ -1,0 +1,84 @@
+"""The default pipeline's wall time, stage by stage: runs ``dvc repro`` (by default ``--force``, so every stage runs)
+and times each stage from the moment DVC starts it to the moment it starts the next one (or finishes).
+
+    python -m bench.pipeline_time [--no-force] [--out bench/results/pipeline_time.json]
+
+Prints a table by stage family (``train_static@nerf5d-0`` counts under ``train_static``) and writes every stage's
+seconds to --out. Stages DVC skipped or restored from the run-cache are listed as such with their seconds. It runs in
+this checkout and updates its outputs and dvc.lock like any ``dvc repro``. Asserts nothing.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+RUNNING = re.compile(r"^Running stage '([^']+)'")
+SKIPPED = re.compile(r"^Stage '([^']+)' didn't change, skipping")
+RESTORED = re.compile(r"^Stage '([^']+)' is cached - skipping run, checking out outputs")
+
+
+def family(stage: str) -> str:
+    return stage.split("@", 1)[0]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--no-force", action="store_true", help="only the stages that are stale (plain `dvc repro`)")
+    ap.add_argument("--out", default=str(REPO / "bench/results/pipeline_time.json"))
+    args = ap.parse_args()
+    path = str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", "")   # the stages' `python` too
+    dvc = shutil.which("dvc", path=path)
+    if dvc is None:
+        sys.exit("bench.pipeline_time: no `dvc` next to this Python or on PATH (run `make setup` first)")
+    cmd = [dvc, "repro"] + ([] if args.no_force else ["--force"])
+    env = dict(os.environ, PATH=path, DVC_NO_ANALYTICS="1", PYTHONUNBUFFERED="1")
+    stages: list[dict] = []
+    current: dict | None = None
+    t_start = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            bufsize=1)
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        sys.stdout.write(line)
+        now = time.perf_counter() - t_start
+        for pattern, how in ((RUNNING, "ran"), (SKIPPED, "unchanged"), (RESTORED, "run-cache")):
+            m = pattern.match(line.strip())
+            if m:
+                if current is not None:
+                    current["seconds"] = now - current["start"]
+                current = {"stage": m.group(1), "how": how, "start": now}
+                stages.append(current)
+    rc = proc.wait()
+    total = time.perf_counter() - t_start
+    if current is not None:
+        current["seconds"] = total - current["start"]
+    by_family: dict[str, dict] = defaultdict(lambda: {"stages": 0, "ran": 0, "seconds": 0.0})
+    for s in stages:
+        f = by_family[family(s["stage"])]
+        f["stages"] += 1
+        f["ran"] += s["how"] == "ran"
+        f["seconds"] += s["seconds"]
+    print(f"\n`{' '.join(cmd[1:])}`: {total:.0f} s ({total / 60:.1f} min), exit code {rc}")
+    print("| stage | stages (ran) | seconds | share |\n|---|---|---|---|")
+    for name, f in by_family.items():
+        print(f"| {name} | {f['stages']} ({f['ran']}) | {f['seconds']:.0f} | {100 * f['seconds'] / total:.0f} % |")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"command": " ".join(cmd[1:]), "exit_code": rc, "total_seconds": total,
+                               "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
+                               "families": by_family, "stages": stages}, indent=1))
+    sys.exit(rc)
+
+
+if __name__ == "__main__":
+    main()
