@@ -3,19 +3,18 @@ and reaches the uninterrupted run's numbers (static, dynamic, fine-tuning), and 
 check_params, before any training. (Cache restore after a whole run: tests/test_pipeline_full.py.)
 
 Bit-for-bit equality of a resumed run is the in-process tests' claim (tests/test_train.py, test_dynamic.py,
-test_occupancy.py, test_fit2d.py, test_finetune.py: same weights, scores to 1e-6), and the stage commands resumed
-directly after a SIGKILL give the same bits at every kill step tried (nerf3d: 4 to 60; fine-tuning: 80 to 240).
-Through `dvc repro`, in two separate repos, the two have differed now and then, and not only on the resumed side:
-in CI the resumed nerf3d run gave 11.185830 dB against 11.185502 uninterrupted (here: 11.185502 both), and the
-*uninterrupted* fine-tuning run 13.675776 dB against 13.679277 resumed (here: 13.679277 both); the development
-machine once gave more than 0.02 dB. Most likely cause: MKL's AVX-512 code path, which is not run-to-run
-reproducible (README, "Known limitations": MKL_CBWR=AVX2,STRICT removes it in the 2D fit). So here the resumed run must reach the uninterrupted run's
-numbers within RESUME_TOLERANCE_DB, which catches a restarted learning-rate schedule (measured on nerf3d resumed
-at step 28: 0.80 dB) but not a checkpoint without the optimiser moments (0.15 dB) or a lost random stream (1e-4 to
-1.4e-2 dB): those the in-process tests catch.
+test_occupancy.py, test_fit2d.py, test_finetune.py: same weights, scores to 1e-6). Here the killed stage is rerun
+in a copy of the repo that ran it uninterrupted, so both sides start from the same bits (data, pretrained model,
+weight map), and under MKL_CBWR=AVX2,STRICT: MKL's default AVX-512 path is not run-to-run reproducible (README,
+"Known limitations"). Comparing against a second repo without it failed twice (CI and here, the same numbers):
+its pretraining had taken the other MKL path, and 540 fine-tuning steps of a tiny fp32 model turned that into
+0.024 SSIM. The tolerances stay loose so that a residual numerical path cannot fail the suite; they catch a
+restarted learning-rate schedule (measured on nerf3d resumed at step 28: 0.80 dB), and the resumed run's
+weights must match the uninterrupted run's to WEIGHT_TOLERANCE.
 """
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -23,6 +22,7 @@ import time
 
 import pytest
 import torch
+import yaml
 
 from tests.pipeline_utils import copy_repo, dvc, edit_params, env_for, ran_stages, tiny_params
 
@@ -30,6 +30,8 @@ pytestmark = pytest.mark.slow
 
 SCORES = ("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static")
 RESUME_TOLERANCE_DB, RESUME_TOLERANCE_SSIM = 0.5, 0.02        # see the module's note
+WEIGHT_TOLERANCE = 1e-3                                       # largest relative difference of any weight tensor
+REPRODUCIBLE_MKL = {"MKL_CBWR": "AVX2,STRICT"}
 
 
 def _longer(p):
@@ -42,8 +44,10 @@ def _longer(p):
 
 
 def _kill_after_checkpoint(repo, target, checkpoint):
-    """Start `dvc repro target`, SIGKILL its whole process group as soon as ``checkpoint`` exists."""
-    proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro", target], cwd=repo, env=env_for(repo),
+    """Rerun ``target`` (`dvc repro --force --single-item`), SIGKILL its whole process group as soon as
+    ``checkpoint`` exists; the step of that checkpoint."""
+    proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro", "--force", "--single-item", "--no-run-cache",
+                             target], cwd=repo, env={**env_for(repo), **REPRODUCIBLE_MKL},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 300
     while not checkpoint.is_file():                               # poll the output, no fixed wait
@@ -55,12 +59,18 @@ def _kill_after_checkpoint(repo, target, checkpoint):
     return torch.load(checkpoint, weights_only=False)["step"]
 
 
+def _forget_lock(repo, stage):
+    lock = yaml.safe_load((repo / "dvc.lock").read_text())
+    del lock["stages"][stage]
+    (repo / "dvc.lock").write_text(yaml.safe_dump(lock, sort_keys=False))
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """The same params run without interruption: what the killed runs must reproduce."""
+    """The three stages run without interruption: what the killed runs must reproduce."""
     repo = copy_repo(tmp_path_factory.mktemp("reference") / "repo")
     edit_params(repo, _longer)
-    dvc(repo, "repro", "train_static@nerf3d-0", "pretrain@dnerf-0", "finetune_mse@dnerf-0")
+    dvc(repo, "repro", "train_static@nerf3d-0", "pretrain@dnerf-0", "finetune_mse@dnerf-0", env=REPRODUCIBLE_MKL)
     return repo
 
 
@@ -70,23 +80,23 @@ def reference(tmp_path_factory):
     ("finetune_mse@dnerf-0", "runs/finetune/dnerf-mse-0", "checkpoints/finetune/dnerf-mse-0/checkpoint.pt"),
 ])
 def test_a_sigkilled_training_stage_resumes_to_the_uninterrupted_result(tmp_path, reference, stage, run, checkpoint):
-    repo = copy_repo(tmp_path / "repo")
-    edit_params(repo, _longer)
-    if stage.startswith("finetune"):
-        dvc(repo, "repro", "pretrain@dnerf-0", "weightmap_mse@0")     # the fine-tuning run's inputs, uninterrupted
+    repo = tmp_path / "repo"
+    shutil.copytree(reference, repo, symlinks=True)           # the same inputs, bit for bit
     killed_at = _kill_after_checkpoint(repo, stage, repo / checkpoint)
-    resumed = dvc(repo, "repro", stage)
+    _forget_lock(repo, stage)                                   # or DVC checks the old outputs out of its cache
+    resumed = dvc(repo, "repro", "--no-run-cache", stage, env=REPRODUCIBLE_MKL)
     assert f"resuming from {checkpoint} at step {killed_at}" in resumed.stdout
+    assert ran_stages(resumed.stdout) == [stage]
     ours, theirs = (json.loads((r / run / "summary.json").read_text()) for r in (repo, reference))
     # an uninterrupted run starts where it starts (0; a fine-tuning run at the end of its pretraining)
     assert ours["resumed_from"] == killed_at > theirs["start_step"] == theirs["resumed_from"]
     assert ours["steps"] == theirs["steps"] and ours["samples_per_ray"] > 0
     a, b = (torch.load(r / run / "model.pt", weights_only=False)["model"]["coarse"] for r in (repo, reference))
     weight_change = max(float((a[k] - b[k]).norm() / b[k].norm().clamp_min(1e-12)) for k in a)
-    assert ours["final_val_psnr"] == pytest.approx(theirs["final_val_psnr"], abs=RESUME_TOLERANCE_DB), \
-        f"killed at step {killed_at}; largest relative weight difference {weight_change:.2e}"
     print(f"{stage} killed at step {killed_at}: final PSNR {ours['final_val_psnr']:.6f} against "
           f"{theirs['final_val_psnr']:.6f} uninterrupted; largest relative weight difference {weight_change:.2e}")
+    assert ours["final_val_psnr"] == pytest.approx(theirs["final_val_psnr"], abs=RESUME_TOLERANCE_DB), killed_at
+    assert weight_change < WEIGHT_TOLERANCE, killed_at
     if stage.startswith("finetune"):
         mine, ref = (json.loads((r / "metrics/finetune/dnerf-mse-0.json").read_text()) for r in (repo, reference))
         assert set(mine["steps"]) == set(ref["steps"])
