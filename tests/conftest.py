@@ -10,6 +10,21 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED_DATASETS = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
 
 
+def pytest_xdist_auto_num_workers(config) -> int:
+    """`-n auto` (pyproject's addopts): a worker per core, at most 4, since each builds its own tiny run."""
+    return max(1, min(4, len(os.sched_getaffinity(0))))
+
+
+def pytest_configure(config) -> None:
+    """Under xdist the workers share the cores: each trains, and lets its stages train, on its share of them."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if workers > 1:
+        threads = max(1, len(os.sched_getaffinity(0)) // workers)
+        os.environ.setdefault("NERFPIPE_THREADS", str(threads))
+        import torch
+        torch.set_num_threads(int(os.environ["NERFPIPE_THREADS"]))
+
+
 class RecordingField:
     """A field that records the number of points of every call, then defers to ``inner``."""
 
