@@ -63,12 +63,30 @@ def tiny_dynamic_scene(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def tiny_run(tmp_path_factory):
+def tiny_run(tmp_path_factory, worker_id):
     """The whole pipeline on tiny params, run once per session and committed. The end-to-end tests copy it
     (``tests.pipeline_utils.copy_run``) instead of each running the pipeline from nothing: every stage costs a few
-    seconds of Python and torch start-up, whatever its params."""
+    seconds of Python and torch start-up, whatever its params. Under xdist the first worker that needs it builds it
+    in the session's shared temporary folder and the others wait for it (the tests only copy it)."""
+    if worker_id == "master":
+        return _build_tiny_run(tmp_path_factory.mktemp("tiny_run"))
+    from filelock import FileLock
+    shared = tmp_path_factory.getbasetemp().parent           # one folder per session, common to its workers
+    with FileLock(shared / "tiny_run.lock"):
+        built = shared / "tiny_run" / "stdout.txt"
+        if built.is_file():
+            from tests.pipeline_utils import TinyRun
+            return TinyRun(shared / "tiny_run" / "repo", built.read_text())
+        import shutil
+        shutil.rmtree(shared / "tiny_run", ignore_errors=True)       # a build that failed part-way
+        run = _build_tiny_run(shared / "tiny_run")
+        built.write_text(run.stdout)                                 # written last: the run is complete
+        return run
+
+
+def _build_tiny_run(base: Path):
     from tests.pipeline_utils import TinyRun, copy_repo, dvc, edit_params, git_commit, tiny_run_params
-    repo = copy_repo(tmp_path_factory.mktemp("tiny_run") / "repo")
+    repo = copy_repo(base / "repo")
     edit_params(repo, tiny_run_params)
     out = dvc(repo, "repro").stdout
     git_commit(repo, "tiny run")

@@ -8,9 +8,10 @@ in a copy of the repo that ran it uninterrupted, so both sides start from the sa
 weight map), and under MKL_CBWR=AVX2,STRICT: MKL's default AVX-512 path is not run-to-run reproducible (README,
 "Known limitations"). Comparing against a second repo without it failed twice (CI and here, the same numbers):
 its pretraining had taken the other MKL path, and 540 fine-tuning steps of a tiny fp32 model turned that into
-0.024 SSIM. The tolerances stay loose so that a residual numerical path cannot fail the suite; they catch a
-restarted learning-rate schedule (measured on nerf3d resumed at step 28: 0.80 dB), and the resumed run's
-weights must match the uninterrupted run's to WEIGHT_TOLERANCE.
+0.024 SSIM. Set up this way, the resumed runs matched their uninterrupted runs within WEIGHT_TOLERANCE in all
+four runs of the file here (to the bit in the one whose output was read: weight difference 0, same PSNR). The
+score tolerances stay loose (they catch a restarted learning-rate schedule: measured on nerf3d resumed at step 28,
+0.80 dB); the weights must match to WEIGHT_TOLERANCE, which a lost optimiser state or random stream would break.
 """
 import json
 import os
