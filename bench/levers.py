@@ -73,20 +73,22 @@ def run(params, name: str, lever: str, steps: int, batch_rays: int | None = None
     val = load_split(member.data, scene, "val", dynamic=field.dynamic, max_frames=1)
     test_cfg = dataclasses.replace(member.data, test_split=params["data"]["dynamic" if field.dynamic else "static"]["test_split"])
     test = load_split(test_cfg, scene, "test", dynamic=field.dynamic)
-    out = Path(tempfile.mkdtemp(prefix="lever_"))
-    clock = StepClock((train_cfg.steps // 2, train_cfg.steps))
+
+    def train_timed():
+        """Train into a fresh folder, clocking the second half of the run."""
+        clock = StepClock((train_cfg.steps // 2, train_cfg.steps))
+        out = Path(tempfile.mkdtemp(prefix="lever_"))
+        return train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False,
+                          hooks=(clock,)), clock, out
+
     try:
-        summary = train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False,
-                             hooks=(clock,))
+        summary, clock, out = train_timed()
     except Exception as exc:           # inductor compiles lazily: without a working C++ compiler the first call fails
         if not compiled:
             raise
         compile_error = f"{type(exc).__name__}: {exc}"
         mlp.MLP.forward = ORIGINAL_FORWARD
-        out = Path(tempfile.mkdtemp(prefix="lever_"))
-        clock = StepClock((train_cfg.steps // 2, train_cfg.steps))
-        summary = train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False,
-                             hooks=(clock,))
+        summary, clock, out = train_timed()
     half = train_cfg.steps - train_cfg.steps // 2
     steady_ms = (clock.seconds[train_cfg.steps] - clock.seconds[train_cfg.steps // 2]) / half * 1e3
     res, _ = evaluate_run(out, test, device, precision=train_cfg.precision, chunk=8192)

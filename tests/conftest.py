@@ -11,7 +11,8 @@ SHARED_DATASETS = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")
 
 
 def pytest_xdist_auto_num_workers(config) -> int:
-    """`-n auto` (pyproject's addopts): a worker per core, at most 4, since each builds its own tiny run."""
+    """`-n auto` (pyproject's addopts): a worker per core, at most 4 (the end-to-end tests, a few long ones, are what
+    bound the suite; more workers only split the cores thinner)."""
     return max(1, min(4, len(os.sched_getaffinity(0))))
 
 
