@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -20,8 +21,7 @@ def pytest_configure(config) -> None:
     """Under xdist the workers share the cores: each trains, and lets its stages train, on its share of them."""
     workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
     if workers > 1:
-        threads = max(1, len(os.sched_getaffinity(0)) // workers)
-        os.environ.setdefault("NERFPIPE_THREADS", str(threads))
+        os.environ.setdefault("NERFPIPE_THREADS", str(max(1, len(os.sched_getaffinity(0)) // workers)))
         import torch
         torch.set_num_threads(int(os.environ["NERFPIPE_THREADS"]))
 
@@ -78,7 +78,6 @@ def tiny_run(tmp_path_factory, worker_id):
         if built.is_file():
             from tests.pipeline_utils import TinyRun
             return TinyRun(shared / "tiny_run" / "repo", built.read_text())
-        import shutil
         shutil.rmtree(shared / "tiny_run", ignore_errors=True)       # a build that failed part-way
         run = _build_tiny_run(shared / "tiny_run")
         built.write_text(run.stdout)                                 # written last: the run is complete
