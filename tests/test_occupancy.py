@@ -118,6 +118,40 @@ def test_skipping_empty_cells_changes_nothing():
     assert b["samples_per_ray"].sum() < 0.5 * a["samples_per_ray"].sum()
 
 
+def test_grid_pass_values_and_gradients_match_a_dense_masked_reference():
+    # Reference without the renderer's kept-sample gather/scatter: query the field at every sample, zero the
+    # samples the grid drops, composite densely. Colour, depth and every parameter's gradient must agree.
+    from nerfpipe.fields import NeRFField
+    from nerfpipe.render.volume import volume_render
+    torch.manual_seed(0)
+    field = NeRFField(depth=2, width=16, skips=(), xyz_freqs=2, dir_freqs=1)
+    g = torch.Generator().manual_seed(5)
+    rays_o = torch.tensor([3.0, 0.0, 0.0]) + 0.3 * torch.randn(32, 3, generator=g)
+    rays_d = torch.tensor([-1.0, 0.0, 0.0]) + 0.2 * torch.randn(32, 3, generator=g)
+    grid = OccupancyGrid(bound=1.0, resolution=8)
+    grid.occupied.copy_(torch.rand(8, 8, 8, generator=g) < 0.3)
+    out = render_rays(rays_o, rays_d, near=1.0, far=5.0, coarse=field, n_coarse=24, perturb=False, grid=grid,
+                      return_samples=True)["coarse"]
+    (out["rgb"].sum() + 0.1 * out["depth"].sum()).backward()
+    grads = [p.grad.clone() for p in field.parameters()]
+    field.zero_grad()
+
+    t, delta, keep = occupancy_samples(rays_o, rays_d, 1.0, 5.0, grid, 24, perturb=False)
+    assert 0 < keep.sum() < keep.numel()                                   # some samples dropped, some kept
+    points = rays_o[:, None, :] + t[..., None] * rays_d[:, None, :]
+    dirs = (rays_d / rays_d.norm(dim=-1, keepdim=True))[:, None, :].expand_as(points)
+    rgb, sigma = field(points, dirs)
+    sigma, rgb = torch.where(keep, sigma, 0.0), torch.where(keep[..., None], rgb, 0.0)
+    ref = volume_render(sigma, rgb, t, rays_d, white_background=True, deltas=delta)
+    (ref["rgb"].sum() + 0.1 * ref["depth"].sum()).backward()
+    torch.testing.assert_close(out["rgb"], ref["rgb"], atol=1e-6, rtol=1e-5)
+    torch.testing.assert_close(out["depth"], ref["depth"], atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(out["points"], points)
+    for name, (p, grad) in zip([n for n, _ in field.named_parameters()], zip(field.parameters(), grads)):
+        torch.testing.assert_close(grad, p.grad, atol=1e-6, rtol=1e-4, msg=lambda m, n=name: f"{n}: {m}")
+    assert any(grad.abs().sum() > 0 for grad in grads)
+
+
 def test_a_dense_grid_renders_in_bounded_padded_slices(monkeypatch):
     # A full grid keeps every sample: without autograd the field sees at most MAX_QUERY_ROWS (padded) points a call.
     from nerfpipe.render import batching

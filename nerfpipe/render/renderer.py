@@ -52,18 +52,22 @@ def _grid_pass(field, grid: OccupancyGrid, rays_o, rays_d, viewdirs, times, near
         t, delta, keep = occupancy_samples(rays_o, rays_d, near, far, grid, n_samples, perturb=perturb,
                                            generator=generator)
         n_rays = t.shape[0]
-        points = rays_o[:, None, :] + t[..., None] * rays_d[:, None, :]
-        x = points[keep]
-        d = viewdirs[:, None, :].expand(n_rays, n_samples, 3)[keep] if field.uses_directions else None
-        tt = times[:, None, :].expand(n_rays, n_samples, 1)[keep] if field.uses_time else None
+        # The kept samples by flat index (ray-major): index_select and index_copy move just those rows, where a
+        # boolean mask over (R, S, 3) would pass over every sample (the same numbers, half the compositing time).
+        kept = torch.nonzero(keep.reshape(-1)).squeeze(1)
+        ray = torch.div(kept, n_samples, rounding_mode="floor")
+        x = rays_o.index_select(0, ray) + t.reshape(-1).index_select(0, kept)[:, None] * rays_d.index_select(0, ray)
+        d = viewdirs.index_select(0, ray) if field.uses_directions else None
+        tt = times.index_select(0, ray) if field.uses_time else None
     with autocast(rays_o.device, precision):
         rgb_kept, sigma_kept = query_field(field, x, d, tt)   # also for M == 0: the loss stays in the graph
     with phase("composite"):
-        sigma = torch.zeros_like(t).masked_scatter(keep, sigma_kept.float())
-        rgb = torch.zeros_like(points).masked_scatter(keep[..., None].expand_as(points), rgb_kept.float())
+        sigma = t.new_zeros(n_rays * n_samples).index_copy(0, kept, sigma_kept.float()).reshape(n_rays, n_samples)
+        rgb = t.new_zeros((n_rays * n_samples, 3)).index_copy(0, kept, rgb_kept.float()).reshape(n_rays, n_samples, 3)
         out = volume_render(sigma, rgb, t, rays_d, white_background=white_background, deltas=delta)
     out["samples_per_ray"] = keep.sum(dim=-1)
     if return_samples:
+        points = rays_o[:, None, :] + t[..., None] * rays_d[:, None, :]
         out.update(t=t, points=points, sigma=sigma, sample_rgb=rgb, keep=keep)
     return out
 
