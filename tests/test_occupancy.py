@@ -147,7 +147,7 @@ def test_grid_pass_values_and_gradients_match_a_dense_masked_reference():
     torch.testing.assert_close(out["rgb"], ref["rgb"], atol=1e-6, rtol=1e-5)
     torch.testing.assert_close(out["depth"], ref["depth"], atol=1e-5, rtol=1e-5)
     torch.testing.assert_close(out["points"], points)
-    for name, (p, grad) in zip([n for n, _ in field.named_parameters()], zip(field.parameters(), grads)):
+    for (name, p), grad in zip(field.named_parameters(), grads):
         torch.testing.assert_close(grad, p.grad, atol=1e-6, rtol=1e-4, msg=lambda m, n=name: f"{n}: {m}")
     assert any(grad.abs().sum() > 0 for grad in grads)
 
