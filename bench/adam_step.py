@@ -11,13 +11,18 @@ import time
 import torch
 
 from nerfpipe.fields.nerf import NeRFField
+from nerfpipe.mlp import count_parameters
 from nerfpipe.runtime import configure_runtime
 
 VARIANTS = {"loop (default)": {}, "foreach": {"foreach": True}, "fused": {"fused": True}}
 
 
+def default_field() -> NeRFField:
+    return NeRFField(depth=4, width=128, skips=(), xyz_freqs=10, dir_freqs=4)
+
+
 def time_step(options: dict, steps: int) -> float:
-    field = NeRFField(depth=4, width=128, skips=(), xyz_freqs=10, dir_freqs=4)
+    field = default_field()
     optimizer = torch.optim.Adam(field.parameters(), lr=1e-3, **options)
     for p in field.parameters():
         p.grad = torch.randn_like(p)
@@ -34,7 +39,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=500)
     args = ap.parse_args()
     configure_runtime()
-    n = sum(p.numel() for p in NeRFField(depth=4, width=128, skips=(), xyz_freqs=10, dir_freqs=4).parameters())
+    n = count_parameters(default_field())
     print(f"Adam step on {n} parameters ({torch.get_num_threads()} threads)")
     for name, options in VARIANTS.items():
         print(f"{name:<15} {time_step(options, args.steps):.3f} ms")
