@@ -95,7 +95,7 @@ class StepClock:
 PROBE_STEPS = (200, 600)
 
 
-def _yaml_value(raw: str):
+def yaml_value(raw: str):
     """A YAML value, with 1e-3 read as the number it means (YAML 1.1 wants 1.0e-3 for a float)."""
     value = yaml.safe_load(raw)
     if isinstance(value, str):
@@ -121,7 +121,7 @@ def apply_overrides(params: dict, assignments: list[str]) -> dict[str, object]:
                 raise SystemExit(f"--set {key}: {where} has no key {part!r}; it has {known}")
             if depth < len(parts) - 1:
                 node = node[part]
-        node[parts[-1]] = edits[key] = _yaml_value(raw)
+        node[parts[-1]] = edits[key] = yaml_value(raw)
     return edits
 
 
