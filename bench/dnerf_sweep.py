@@ -6,8 +6,9 @@ of --values and scored on the test frames, per seed.
         [--model dnerf] [--seeds 0 1] [--out bench/results/dnerf_<knob>.json]
 
 time_freqs: the report's (and the official code's) 10 let the deformation change faster than the training frames
-are spaced, and the test frames fall between them. deform_lr_scale: the deformation MLP's learning rate over
-pretrain.train.lr. Asserts nothing; prints one line per run and the mean per value.
+are spaced, and the test frames fall between them (the default --values are for this knob; any other knob needs
+its own, e.g. --knob deform_width --values 32 64 128). Asserts nothing; prints one line per run and the mean per
+value.
 """
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from nerfpipe.config import load_params
-from nerfpipe.config.nerf import DYNAMIC_FIELDS, member_run
+from nerfpipe.config.core import build
+from nerfpipe.config.nerf import DYNAMIC_FIELDS, FieldConfig, member_run
 from nerfpipe.data.from_config import load_split
 from nerfpipe.evaluate import evaluate_run
 from nerfpipe.runtime import pick_device
@@ -35,12 +37,17 @@ SCENE = REPO / "data/scenes/dynamic"
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", default="dnerf", help="a D-NeRF member of pretrain.models")
-    ap.add_argument("--knob", default="time_freqs", help="a D-NeRF field knob (time_freqs, deform_lr_scale, ...)")
-    ap.add_argument("--values", nargs="+", type=yaml_value, default=[10, 6, 4, 2])
+    ap.add_argument("--knob", default="time_freqs", help="a D-NeRF field knob (time_freqs, deform_width, ...)")
+    ap.add_argument("--values", nargs="+", type=yaml_value, default=None,
+                    help="YAML values (default for time_freqs: 10 6 4 2)")
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
     ap.add_argument("--out", default=None, help="default bench/results/dnerf_<knob>.json")
     args = ap.parse_args()
     out = Path(args.out or REPO / f"bench/results/dnerf_{args.knob}.json")
+    if args.values is None:
+        if args.knob != "time_freqs":
+            raise SystemExit(f"--values: required for --knob {args.knob} (the default 10 6 4 2 is for time_freqs)")
+        args.values = [10, 6, 4, 2]
     params = load_params(REPO / "params.yaml")
     member = member_run(params, "pretrain", "models", args.model, "data.dynamic", DYNAMIC_FIELDS)
     if member.field is None or member.field.field != "dnerf":
@@ -48,6 +55,9 @@ def main() -> None:
     knobs = [f.name for f in dataclasses.fields(member.field) if f.name != "field"]
     if args.knob not in knobs:
         raise SystemExit(f"--knob {args.knob!r}: not a field knob; allowed: {', '.join(knobs)}")
+    # built like a params.yaml member, so a value out of the knob's range is refused before any training
+    fields = {value: build(FieldConfig, {**dataclasses.asdict(member.field), args.knob: value},
+                           f"--values for pretrain.models.{args.model}") for value in args.values}
     if not (SCENE / "transforms_train.json").is_file():
         raise SystemExit(f"{SCENE}: no scene; run `dvc repro make_dynamic_scene` first")
     train_cfg = dataclasses.replace(member.train, checkpoint_every=10 ** 9)     # the final weights only
@@ -57,9 +67,6 @@ def main() -> None:
     test_cfg = dataclasses.replace(member.data, test_split=params["data"]["dynamic"]["test_split"])
     test = load_split(test_cfg, SCENE, "test", dynamic=True)
     rows = []
-    fields = {value: dataclasses.replace(member.field, **{args.knob: value}) for value in args.values}
-    for value, field in fields.items():
-        field.validate(f"pretrain.models.{args.model} with {args.knob}: {value}")
     for value, field in fields.items():
         for seed in args.seeds:
             with tempfile.TemporaryDirectory() as work:
