@@ -35,6 +35,7 @@ stages:
       - nerfpipe/config/scenes.py
       - nerfpipe/errors.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
     outs:
       - data/params.ok
 
@@ -54,6 +55,7 @@ stages:
       - nerfpipe/errors.py
       - nerfpipe/images.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/utils.py
       - data/params.ok
     outs:
@@ -84,6 +86,7 @@ stages:
       - nerfpipe/mlp.py
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/utils.py
       - data/image
@@ -109,6 +112,7 @@ stages:
       - nerfpipe/figures.py
       - nerfpipe/images.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tables.py
       - nerfpipe/tracking.py
       - nerfpipe/utils.py
@@ -145,6 +149,7 @@ stages:
       - nerfpipe/data/loader.py
       - nerfpipe/errors.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/scenes/__init__.py
       - nerfpipe/scenes/make.py
       - nerfpipe/scenes/primitives.py
@@ -173,6 +178,7 @@ stages:
       - nerfpipe/data/loader.py
       - nerfpipe/errors.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/scenes/__init__.py
       - nerfpipe/scenes/make.py
       - nerfpipe/scenes/primitives.py
@@ -200,6 +206,7 @@ stages:
       - nerfpipe/data/loader.py
       - nerfpipe/errors.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/scenes/__init__.py
       - nerfpipe/scenes/figure.py
       - data/scenes/static
@@ -252,6 +259,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -303,6 +311,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -346,6 +355,7 @@ stages:
       - nerfpipe/profiling.py
       - nerfpipe/render
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/utils.py
       - metrics/capacity
@@ -400,6 +410,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -446,6 +457,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tables.py
       - nerfpipe/tracking.py
       - nerfpipe/utils.py
@@ -504,6 +516,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -550,6 +563,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tables.py
       - nerfpipe/tracking.py
       - nerfpipe/utils.py
@@ -603,6 +617,7 @@ stages:
         - nerfpipe/render
         - nerfpipe/runs.py
         - nerfpipe/runtime.py
+        - nerfpipe/runtime_env.py
         - nerfpipe/tracking.py
         - nerfpipe/utils.py
         - nerfpipe/weightmap_figures.py
@@ -649,6 +664,7 @@ stages:
         - nerfpipe/render
         - nerfpipe/runs.py
         - nerfpipe/runtime.py
+        - nerfpipe/runtime_env.py
         - nerfpipe/tracking.py
         - nerfpipe/utils.py
         - nerfpipe/weightmap_figures.py
@@ -709,6 +725,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -773,6 +790,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -834,6 +852,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -890,6 +909,7 @@ stages:
       - nerfpipe/profiling.py
       - nerfpipe/render
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/utils.py
       - data/scenes/dynamic
@@ -951,6 +971,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -1002,6 +1023,7 @@ stages:
       - nerfpipe/render
       - nerfpipe/runs.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/train.py
       - nerfpipe/utils.py
@@ -1031,6 +1053,7 @@ stages:
       - nerfpipe/reference.py
       - nerfpipe/report.py
       - nerfpipe/runtime.py
+      - nerfpipe/runtime_env.py
       - nerfpipe/tracking.py
       - nerfpipe/utils.py
       - nerfpipe/verdicts.py

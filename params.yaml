@@ -132,8 +132,8 @@ pretrain:
   models:
     tnerf: {field: tnerf, time_freqs: 6}
     dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0}
-    # right-sized (beyond the report): with the report's 10 time frequencies the deformation changes faster than the
-    # training frames are spaced, and every test frame lies between two; 4 suffice (bench/dnerf_sweep.py)
+    # beyond the report: with 10 time frequencies the deformation can change faster than the training frames are
+    # spaced; 4 are within noise of 10 over 4 seeds at this budget, bimodal (bench/dnerf_sweep.py, README Results)
     dnerf_t4: {field: dnerf, time_freqs: 4, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0}
 
 eval_pretrain:

@@ -1,10 +1,14 @@
 """nerfpipe: a reproducible DVC pipeline for a NeRF research report.
 
-Importing nerfpipe before torch fixes MKL/OpenMP to a static thread team (see :mod:`nerfpipe.runtime`) and gives
-oneDNN room for the kernels of every padded batch size (:mod:`nerfpipe.render.batching`)."""
+Importing nerfpipe before torch fixes MKL/OpenMP to a static thread team and MKL to one code path (see
+:mod:`nerfpipe.runtime`), and gives oneDNN room for the kernels of every padded batch size
+(:mod:`nerfpipe.render.batching`). MKL reads these when torch loads it, so they are set here; a value already in
+the environment wins (``MKL_CBWR=AUTO`` gives back MKL's own choice of path)."""
 import os as _os
 
-for _key, _value in (("MKL_DYNAMIC", "FALSE"), ("OMP_DYNAMIC", "FALSE"), ("ONEDNN_PRIMITIVE_CACHE_CAPACITY", "4096")):
+from nerfpipe.runtime_env import REPRODUCIBLE_ENV as _REPRODUCIBLE_ENV
+
+for _key, _value in {**_REPRODUCIBLE_ENV, "ONEDNN_PRIMITIVE_CACHE_CAPACITY": "4096"}.items():
     _os.environ.setdefault(_key, _value)
 
 __version__ = "0.2.0"

@@ -9,9 +9,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-# A fixed thread team: MKL's dynamic threading (on by default) may run a matmul with fewer threads when the machine
-# is busy, which changes its reduction order; with it off, the same params and seed give the same numbers.
-DETERMINISTIC_ENV = {"MKL_DYNAMIC": "FALSE", "OMP_DYNAMIC": "FALSE"}
+from nerfpipe.runtime_env import REPRODUCIBLE_ENV
+
 THREADS_ENV = "NERFPIPE_THREADS"
 
 
@@ -26,7 +25,7 @@ def configure_runtime(threads: int | None = None) -> dict:
     """Fix the thread count (``NERFPIPE_THREADS``, else every core) and turn on deterministic algorithms.
 
     Returns what was set, for the run's summary. Call once at the start of a stage."""
-    for key, value in DETERMINISTIC_ENV.items():
+    for key, value in REPRODUCIBLE_ENV.items():
         os.environ.setdefault(key, value)
     if threads is None:
         threads = int(os.environ.get(THREADS_ENV, 0)) or len(os.sched_getaffinity(0))
@@ -39,7 +38,7 @@ def configure_runtime(threads: int | None = None) -> dict:
         torch.use_deterministic_algorithms(True, warn_only=True)
         torch.utils.deterministic.fill_uninitialized_memory = False
         torch.backends.cudnn.benchmark = False
-    return {"threads": threads, "torch": torch.__version__,
+    return {"threads": threads, "torch": torch.__version__, "mkl_cbwr": os.environ.get("MKL_CBWR", ""),
             "device": "cuda" if torch.cuda.is_available() else "cpu"}
 
 

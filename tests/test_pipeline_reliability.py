@@ -5,8 +5,8 @@ check_params, before any training. (Cache restore after a whole run: tests/test_
 Bit-for-bit equality of a resumed run is the in-process tests' claim (tests/test_train.py, test_dynamic.py,
 test_occupancy.py, test_fit2d.py, test_finetune.py: same weights, scores to 1e-6). Here the killed stage is rerun
 in a copy of the repo that ran it uninterrupted, so both sides start from the same bits (data, pretrained model,
-weight map), and under MKL_CBWR=AVX2,STRICT: MKL's default AVX-512 path is not run-to-run reproducible (README,
-"Known limitations"). Comparing against a second repo without it failed twice (CI and here, the same numbers):
+weight map), and under MKL_CBWR=AVX2,STRICT, which importing nerfpipe sets (MKL's own AVX-512 path is not run-to-run
+reproducible; README, "Known limitations"). Comparing against a second repo without it failed twice (CI and here, the same numbers):
 its pretraining had taken the other MKL path, and 540 fine-tuning steps of a tiny fp32 model turned that into
 0.024 SSIM. Set up this way, the resumed runs matched their uninterrupted runs within WEIGHT_TOLERANCE in all
 four runs of the file here (to the bit in the one whose output was read: weight difference 0, same PSNR). The
@@ -32,7 +32,6 @@ pytestmark = pytest.mark.slow
 SCORES = ("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static")
 RESUME_TOLERANCE_DB, RESUME_TOLERANCE_SSIM = 0.5, 0.02        # see the module's note
 WEIGHT_TOLERANCE = 1e-3                                       # largest relative difference of any weight tensor
-REPRODUCIBLE_MKL = {"MKL_CBWR": "AVX2,STRICT"}
 
 
 def _longer(p):
@@ -48,7 +47,7 @@ def _kill_after_checkpoint(repo, target, checkpoint):
     """Rerun ``target`` (`dvc repro --force --single-item`), SIGKILL its whole process group as soon as
     ``checkpoint`` exists; the step of that checkpoint."""
     proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro", "--force", "--single-item", "--no-run-cache",
-                             target], cwd=repo, env={**env_for(repo), **REPRODUCIBLE_MKL},
+                             target], cwd=repo, env=env_for(repo),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 300
     while not checkpoint.is_file():                               # poll the output, no fixed wait
@@ -71,7 +70,7 @@ def reference(tmp_path_factory):
     """The three stages run without interruption: what the killed runs must reproduce."""
     repo = copy_repo(tmp_path_factory.mktemp("reference") / "repo")
     edit_params(repo, _longer)
-    dvc(repo, "repro", "train_static@nerf3d-0", "pretrain@dnerf-0", "finetune_mse@dnerf-0", env=REPRODUCIBLE_MKL)
+    dvc(repo, "repro", "train_static@nerf3d-0", "pretrain@dnerf-0", "finetune_mse@dnerf-0")
     return repo
 
 
@@ -85,7 +84,7 @@ def test_a_sigkilled_training_stage_resumes_to_the_uninterrupted_result(tmp_path
     shutil.copytree(reference, repo, symlinks=True)           # the same inputs, bit for bit
     killed_at = _kill_after_checkpoint(repo, stage, repo / checkpoint)
     _forget_lock(repo, stage)                                   # or DVC checks the old outputs out of its cache
-    resumed = dvc(repo, "repro", "--no-run-cache", stage, env=REPRODUCIBLE_MKL)
+    resumed = dvc(repo, "repro", "--no-run-cache", stage)
     assert f"resuming from {checkpoint} at step {killed_at}" in resumed.stdout
     assert ran_stages(resumed.stdout) == [stage]
     ours, theirs = (json.loads((r / run / "summary.json").read_text()) for r in (repo, reference))

@@ -1,4 +1,9 @@
-"""`precision: auto` picks bf16 only where bf16 matmuls run natively; runs record what it resolved to."""
+"""`precision: auto` picks bf16 only where bf16 matmuls run natively; runs record what it resolved to; importing
+nerfpipe pins MKL to its reproducible code path."""
+import os
+import subprocess
+import sys
+
 import pytest
 import torch
 
@@ -39,3 +44,14 @@ def test_autocast_follows_the_resolved_precision():
         assert (a @ a).dtype == torch.float32
     with autocast(CPU, "auto"):
         assert (a @ a).dtype == (torch.bfloat16 if resolve_precision("auto", CPU) == "bf16" else torch.float32)
+
+
+@pytest.mark.parametrize("preset, expected", [(None, "AVX2,STRICT"), ("AUTO", "AUTO")])
+def test_importing_nerfpipe_pins_mkl_to_one_code_path_unless_the_user_chose_one(preset, expected):
+    # A subprocess: MKL reads MKL_CBWR once, so this must hold in a process where nothing else set it.
+    env = {k: v for k, v in os.environ.items() if k != "MKL_CBWR"}
+    if preset is not None:
+        env["MKL_CBWR"] = preset
+    probe = "import nerfpipe, os, torch; print(os.environ['MKL_CBWR'])"
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == expected
