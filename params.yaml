@@ -131,10 +131,12 @@ pretrain:
     grid_update_fraction: 1.0   # every cell every update: 1/4 cost 0.3-0.4 dB on the moving scene (bench/levers.py)
   models:
     tnerf: {field: tnerf, time_freqs: 6}
-    dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0}
-    # beyond the report: with 10 time frequencies the deformation can change faster than the training frames are
-    # spaced; 4 are within noise of 10 over 4 seeds at this budget, bimodal (bench/dnerf_sweep.py, README Results)
-    dnerf_t4: {field: dnerf, time_freqs: 4, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0}
+    dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0,
+            deform_head_init: uniform}
+    # beyond the report: the deformation head starts at dx = 0 (a static NeRF) instead of torch's random init, and
+    # PE(t) has 4 frequencies (10 can change faster than the frames are spaced); bench/dnerf_sweep.py, README Results
+    dnerf_zero_t4: {field: dnerf, time_freqs: 4, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0,
+                    deform_head_init: zero}
 
 eval_pretrain:
   precision: auto

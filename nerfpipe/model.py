@@ -36,7 +36,7 @@ def field_kwargs(cfg: FieldConfig) -> dict:
         kw["time_freqs"] = cfg.time_freqs
     if cfg.field == "dnerf":
         kw.update(deform_depth=cfg.deform_depth, deform_width=cfg.deform_width, deform_skips=tuple(cfg.deform_skips),
-                  deform_l1=cfg.deform_l1 or 0.0)
+                  deform_l1=cfg.deform_l1 or 0.0, deform_head_init=cfg.deform_head_init or "uniform")
     return kw
 
 

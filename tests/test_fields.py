@@ -200,3 +200,27 @@ def test_density_alone_equals_the_density_of_a_full_forward(kind):
     with torch.autocast("cpu", dtype=torch.bfloat16):
         _, sigma16 = f(x, d, t)
         assert torch.equal(f.density(x, t), sigma16)
+
+
+def test_a_zero_deformation_head_starts_as_a_static_nerf_and_still_learns_motion():
+    torch.manual_seed(0)
+    f = make_field("dnerf", depth=2, width=16, skips=(), deform_depth=2, deform_width=16, deform_skips=(),
+                   time_freqs=4, deform_head_init="zero")
+    torch.manual_seed(0)
+    uniform = make_field("dnerf", depth=2, width=16, skips=(), deform_depth=2, deform_width=16, deform_skips=(),
+                         time_freqs=4)
+    x, t = torch.rand(64, 3) * 2 - 1, torch.rand(64, 1) * 0.9 + 0.1          # every t > 0
+    assert uniform.deformation(x, t).abs().min() > 0                            # torch's init: a random warp
+    assert torch.equal(f.deformation(x, t), torch.zeros(64, 3))
+    # the head's gradient is the hidden features times dL/ddx, not 0: one step moves dx off 0 for t > 0 only
+    target = torch.full((64, 3), 0.1)
+    loss = (f.deformation(x, t) - target).square().mean()
+    loss.backward()
+    assert f.deform.head.weight.grad.abs().sum() > 0
+    with torch.no_grad():
+        for p in f.deform.parameters():
+            p -= 0.1 * p.grad if p.grad is not None else 0
+    assert f.deformation(x, t).abs().min() > 0
+    assert torch.equal(f.deformation(x, torch.zeros(64, 1)), torch.zeros(64, 3))
+    with pytest.raises(ValueError, match="deform_head_init: 'normal'; allowed: 'uniform', 'zero'"):
+        make_field("dnerf", depth=2, width=16, skips=(), deform_head_init="normal")

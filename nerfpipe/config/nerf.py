@@ -12,6 +12,10 @@ FieldKind = Literal["nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf"]
 STATIC_FIELDS = ("nerf5d", "nerf3d", "nerf5d_nope")
 DYNAMIC_FIELDS = ("tnerf", "dnerf")
 PointSampler = Literal["hierarchical", "occupancy"]
+# dnerf's deformation head: "uniform" is torch's default Linear init (as the official D-NeRF code), so at the start
+# every frame sees the canonical field through a different random warp; "zero" starts it at dx = 0 for every t (a
+# static NeRF) and lets the motion be learned (measured: README, "Results").
+DeformHeadInit = Literal["uniform", "zero"]
 AUTO = "auto"    # a member `{model: auto}` trains the capacity stage's choice for its scene (runs/capacity/<group>.json)
 # hierarchical's stratified coarse samples: "linspace" is nerf-pytorch / D-NeRF (bins centred on
 # linspace(near, far, N), half-width end bins when perturbed); "equal" is N equal bins with a sample in each.
@@ -41,6 +45,7 @@ class FieldConfig:
     deform_width: int | None = spec(None, lo=4, hi=2048)
     deform_skips: tuple[int, ...] | None = spec(None, lo=0, hi=15)   # joins PE(x) only, as D-NeRF's code
     deform_l1: float | None = spec(None, lo=0.0, hi=100.0)            # dnerf: weight of mean |dx|_1 in the loss
+    deform_head_init: DeformHeadInit | None = None                    # dnerf: the deformation's output layer
     # hierarchical: NeRF's stratified + importance samples over [near, far]. occupancy: n_coarse stratified samples
     # over the ray's chord through the scene box, of which only those in occupied grid cells reach the network.
     point_sampler: PointSampler = "hierarchical"
@@ -69,7 +74,8 @@ class FieldConfig:
         _check_skips(self.skips, self.depth, f"{path}.skips")
         needs = {"time_freqs": self.field in DYNAMIC_FIELDS,
                  "deform_depth": self.field == "dnerf", "deform_width": self.field == "dnerf",
-                 "deform_skips": self.field == "dnerf", "deform_l1": self.field == "dnerf"}
+                 "deform_skips": self.field == "dnerf", "deform_l1": self.field == "dnerf",
+                 "deform_head_init": self.field == "dnerf"}
         for key, needed in needs.items():
             value = getattr(self, key)
             if needed and value is None:

@@ -16,7 +16,8 @@ from .nerf import NeRFField
 TNERF_TIME_FREQS = 6
 
 FIELD_KINDS = ("nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf")
-_DEFORM_KEYS = ("deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs", "time_freqs", "deform_l1")
+_DEFORM_KEYS = ("deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs", "time_freqs", "deform_l1",
+                "deform_head_init")
 
 
 def _default_skips(depth: int) -> tuple[int, ...]:
@@ -32,7 +33,7 @@ def make_field(kind: str, **kw) -> nn.Module:
     tnerf: nerf5d plus PE(t) (``time_freqs``, default 6). dnerf: a nerf5d canonical field (``kw`` as for nerf5d)
     plus a deformation MLP: ``deform_depth`` / ``deform_width`` (default: the canonical depth / width),
     ``deform_skips`` (default (4,), PE(x) only), ``deform_xyz_freqs`` (default: the canonical xyz_freqs),
-    ``time_freqs`` (10).
+    ``time_freqs`` (10), ``deform_head_init`` ("uniform", torch's default, or "zero": dx = 0 at the start).
     """
     base = dict(xyz_freqs=10, dir_freqs=4, use_directions=True)
     depth = kw.get("depth", 8)
@@ -57,7 +58,8 @@ def make_field(kind: str, **kw) -> nn.Module:
                               xyz_freqs=deform.get("deform_xyz_freqs", canonical.xyz_enc.num_freqs),
                               time_freqs=deform.get("time_freqs", 10),
                               include_input=kw.get("include_input", True),
-                              deform_l1=deform.get("deform_l1", 0.0))
+                              deform_l1=deform.get("deform_l1", 0.0),
+                              deform_head_init=deform.get("deform_head_init", "uniform"))
     except TypeError as exc:
         raise TypeError(f"make_field({kind!r}): {exc}") from exc
     raise ValueError(f"unknown field kind {kind!r}; allowed: {', '.join(FIELD_KINDS)}")

@@ -22,14 +22,20 @@ class DNeRFField(nn.Module):
     mode, ``penalty`` is ``deform_l1`` times the mean |dx|_1 of the queried points at t > 0, which the trainer adds
     to the loss. Without it nothing keeps dx at 0 where nothing moves: the field can, for example, slide a periodic
     texture by a period at no cost, and a mask made from |dx| (report Sec. 6) then marks static parts too.
+
+    ``deform_head_init="zero"`` (not in the D-NeRF code, whose head has torch's default init) zeroes the head's
+    weights and bias, so training starts from dx = 0 at every t: a static NeRF whose motion is then learned. The
+    head's gradient is not zero (its inputs are the hidden features), so the deformation leaves 0 at the first step.
     """
 
     uses_time = True
 
     def __init__(self, canonical: NeRFField, deform_depth: int = 8, deform_width: int = 256,
                  deform_skips: tuple[int, ...] = (4,), xyz_freqs: int | None = 10, time_freqs: int | None = 10,
-                 include_input: bool = True, deform_l1: float = 0.0):
+                 include_input: bool = True, deform_l1: float = 0.0, deform_head_init: str = "uniform"):
         super().__init__()
+        if deform_head_init not in ("uniform", "zero"):
+            raise ValueError(f"deform_head_init: {deform_head_init!r}; allowed: 'uniform', 'zero'")
         self.deform_l1 = float(deform_l1)
         self.penalty: torch.Tensor | None = None
         if canonical.uses_time:
@@ -40,6 +46,9 @@ class DNeRFField(nn.Module):
         self.time_enc = PositionalEncoding(1, time_freqs, include_input, REFERENCE_BASE)
         self.deform = MLP(self.xyz_enc.out_dim + self.time_enc.out_dim, 3, deform_depth, deform_width,
                           tuple(deform_skips), out_activation="none", skip_dim=self.xyz_enc.out_dim)
+        if deform_head_init == "zero":
+            nn.init.zeros_(self.deform.head.weight)
+            nn.init.zeros_(self.deform.head.bias)
 
     def deformation(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         """dx (..., 3) fp32 for points x (..., 3) at times t (..., 1); exactly 0 where t == 0."""
