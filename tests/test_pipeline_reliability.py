@@ -5,13 +5,14 @@ check_params, before any training. (Cache restore after a whole run: tests/test_
 Bit-for-bit equality of a resumed run is the in-process tests' claim (tests/test_train.py, test_dynamic.py,
 test_occupancy.py, test_fit2d.py, test_finetune.py: same weights, scores to 1e-6). Here the killed stage is rerun
 in a copy of the repo that ran it uninterrupted, so both sides start from the same bits (data, pretrained model,
-weight map), and under MKL_CBWR=AVX2,STRICT, which importing nerfpipe sets (MKL's own AVX-512 path is not run-to-run
-reproducible; README, "Known limitations"). Comparing against a second repo without it failed twice (CI and here, the same numbers):
-its pretraining had taken the other MKL path, and 540 fine-tuning steps of a tiny fp32 model turned that into
-0.024 SSIM. Set up this way, the resumed runs matched their uninterrupted runs within WEIGHT_TOLERANCE in all
-four runs of the file here (to the bit in the one whose output was read: weight difference 0, same PSNR). The
-score tolerances stay loose (they catch a restarted learning-rate schedule: measured on nerf3d resumed at step 28,
-0.80 dB); the weights must match to WEIGHT_TOLERANCE, which a lost optimiser state or random stream would break.
+weight map), and under MKL_CBWR=AVX2,STRICT, which importing nerfpipe sets (MKL's own AVX-512 path is not
+run-to-run reproducible; README, "Known limitations"). Comparing against a second repo without the pin failed
+twice (CI and here, the same numbers): its pretraining had taken the other MKL path, and 540 fine-tuning steps of
+a tiny fp32 model turned that into 0.024 SSIM. Set up this way, the resumed runs matched their uninterrupted
+runs within WEIGHT_TOLERANCE in all four runs of the file here (to the bit in the one whose output was read:
+weight difference 0, same PSNR). The score tolerances stay loose (they catch a restarted learning-rate schedule:
+measured on nerf3d resumed at step 28, 0.80 dB); the weights must match to WEIGHT_TOLERANCE, which a lost
+optimiser state or random stream would break.
 """
 import json
 import os
