@@ -9,8 +9,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from nerfpipe.runtime_env import REPRODUCIBLE_ENV
-
 THREADS_ENV = "NERFPIPE_THREADS"
 
 
@@ -24,9 +22,8 @@ def pick_device(prefer: str = "auto") -> torch.device:
 def configure_runtime(threads: int | None = None) -> dict:
     """Fix the thread count (``NERFPIPE_THREADS``, else every core) and turn on deterministic algorithms.
 
-    Returns what was set, for the run's summary. Call once at the start of a stage."""
-    for key, value in REPRODUCIBLE_ENV.items():
-        os.environ.setdefault(key, value)
+    Returns what was set, for the run's summary. Call once at the start of a stage. (MKL's and OpenMP's settings
+    are made on importing nerfpipe, before torch: :mod:`nerfpipe.runtime_env`.)"""
     if threads is None:
         threads = int(os.environ.get(THREADS_ENV, 0)) or len(os.sched_getaffinity(0))
     if torch.get_num_threads() != threads:
