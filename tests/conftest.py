@@ -17,6 +17,20 @@ def pytest_xdist_auto_num_workers(config) -> int:
     return max(1, min(4, len(os.sched_getaffinity(0))))
 
 
+# Modules in the order xdist hands them out (pyproject: --dist loadscope --no-loadscope-reorder), longest first, so
+# that two workers finish together (longest-first scheduling). Seconds measured on 2 cores, both workers busy:
+# test_pipeline_nerf 350 (145 of them building the shared tiny run, which the other pipeline modules wait for),
+# test_dynamic 165, test_pipeline_full 150, test_remote_and_experiments 140, test_pipeline_reliability 100,
+# test_pipeline_2d 40, test_train 25; every other module under 10. Modules not named keep their file order after.
+LONGEST_FIRST = ("test_pipeline_nerf", "test_dynamic", "test_pipeline_full", "test_remote_and_experiments",
+                 "test_pipeline_reliability", "test_pipeline_2d", "test_train")
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.module.__name__.rpartition(".")[2], len(rank)))   # stable
+
+
 def pytest_configure(config) -> None:
     """Under xdist the workers share the cores: each trains, and lets its stages train, on its share of them."""
     workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
