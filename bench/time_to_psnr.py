@@ -132,6 +132,13 @@ def minutes_to(curve: list[dict], level: float) -> float:
     return math.nan
 
 
+def merge_result(rows: list[dict], result: dict) -> list[dict]:
+    """``rows`` with ``result`` appended, replacing an earlier run of the same scene, model, edits and seed."""
+    def key(r: dict) -> tuple:
+        return r["scene"], r["model"], r.get("overrides", {}), r.get("seed", 0)
+    return [r for r in rows if key(r) != key(result)] + [result]
+
+
 def markdown_table(rows: list[dict]) -> str:
     def minutes(v: float) -> str:
         return "not reached" if math.isnan(v) else f"{v:.1f}"
@@ -141,6 +148,7 @@ def markdown_table(rows: list[dict]) -> str:
         reach = " / ".join(minutes(r[f"minutes_to_{int(level)}db"]) for level in LEVELS)
         edits = ", ".join(f"{k.rsplit('.', 1)[-1]} {format(v, 'g') if isinstance(v, float) else v}"
                           for k, v in r.get("overrides", {}).items())
+        edits = ", ".join(filter(None, [edits, f"seed {r['seed']}" if r.get("seed", 0) else ""]))
         name = f"{r['scene']} {r['model']}" + (f" ({edits})" if edits else "")
         lines.append(f"| {name} | {r['steps']} ({r['ms_per_step']:.1f}) | {reach} | "
                      f"{r['psnr']:.2f} / {r['ssim']:.3f} ({r['train_minutes']:.1f}) | {r['test_views']} | "
@@ -209,8 +217,8 @@ def main() -> None:
         t0 = time.perf_counter()
         scores, _ = evaluate_run(Path(work) / "run", test, device, precision=cfg.precision, chunk=cfg.chunk)
         eval_seconds = time.perf_counter() - t0
-    result = {"scene": args.scene, "model": model_name, "overrides": overrides, "resolution": args.resolution,
-              "steps": steps,
+    result = {"scene": args.scene, "model": model_name, "overrides": overrides, "seed": args.seed,
+              "mkl_cbwr": os.environ.get("MKL_CBWR"), "resolution": args.resolution, "steps": steps,
               "ms_per_step": summary.ms_per_step, "train_minutes": summary.train_seconds / 60,
               "test_views": len(test), "psnr": scores["psnr"], "ssim": scores["ssim"],
               "render_seconds_per_view": scores["render_seconds_per_view"], "eval_seconds": eval_seconds,
@@ -220,8 +228,7 @@ def main() -> None:
     print(json.dumps({k: v for k, v in result.items() if k != "curve"}, indent=1))
     out = Path(args.out)
     rows = json.loads(out.read_text()) if out.is_file() else []
-    same = (args.scene, model_name, overrides)
-    rows = [r for r in rows if (r["scene"], r["model"], r.get("overrides", {})) != same] + [result]
+    rows = merge_result(rows, result)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(rows, indent=1))
 

@@ -2,7 +2,7 @@
 a number) and names the missing key and what its section holds."""
 import pytest
 
-from bench.time_to_psnr import apply_overrides
+from bench.time_to_psnr import apply_overrides, merge_result
 
 
 def test_set_edits_nested_keys_with_yaml_values():
@@ -26,3 +26,16 @@ def test_set_refuses_keys_params_do_not_have(assignment, message):
     with pytest.raises(SystemExit, match=message.replace(".", r"\.").replace("(", r"\(").replace(")", r"\)")):
         apply_overrides(params, [assignment])
     assert params == {"pretrain": {"train": {"lr": 4e-3, "steps": 800}}}
+
+
+def _row(seed, psnr, **overrides):
+    return {"scene": "dnerf_lego", "model": "dnerf", "overrides": overrides, "seed": seed, "psnr": psnr}
+
+
+def test_a_rerun_replaces_its_row_and_another_seed_is_kept_beside_it():
+    rows = [{"scene": "dnerf_lego", "model": "dnerf", "overrides": {}, "psnr": 20.0},  # written before seeds were
+            _row(0, 21.0, **{"pretrain.train.lr": 1e-3})]
+    rows = merge_result(rows, _row(1, 22.0))
+    assert [(r.get("seed", 0), r["psnr"]) for r in rows] == [(0, 20.0), (0, 21.0), (1, 22.0)]
+    rows = merge_result(rows, _row(0, 23.0))  # same scene, model, edits and seed as the first row
+    assert [(r.get("seed", 0), r["psnr"]) for r in rows] == [(0, 21.0), (1, 22.0), (0, 23.0)]
