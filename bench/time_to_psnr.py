@@ -14,7 +14,7 @@ is set so that training takes about --minutes, so the learning rate decays over 
 step time between steps 200 and 600 (once the occupancy grid has pruned empty space the step is 2-3x faster than at
 the start), or exactly --steps where the step time keeps falling later (D-NeRF: 64 ms there, 33 ms over a whole
 run). Prints minutes to 20 / 25 / 28 dB on the probe views, PSNR / SSIM on all test views at the end and seconds to
-render one view. Asserts nothing.
+render one view, and PSNR on as many training views as probe views (fit against generalisation). Asserts nothing.
 """
 from __future__ import annotations
 
@@ -191,6 +191,10 @@ def main() -> None:
     test = load_scene(root, "test", test_split=test_split, **load)
     spread = list(range(0, len(test), max(len(test) // args.probe_views, 1)))[:args.probe_views]
     probe = load_scene(root, "test", test_split=test_split, indices=spread, **load)
+    # as many training frames, spread the same way: their score against the test views' separates fitting the
+    # training images from generalising to new views (and, for the dynamic scene, to new times)
+    fitted = list(range(0, len(train), max(len(train) // args.probe_views, 1)))[:args.probe_views]
+    train_probe = load_scene(root, "train", indices=fitted, **load)
     device = pick_device()
 
     with tempfile.TemporaryDirectory() as work:
@@ -217,11 +221,14 @@ def main() -> None:
         t0 = time.perf_counter()
         scores, _ = evaluate_run(Path(work) / "run", test, device, precision=cfg.precision, chunk=cfg.chunk)
         eval_seconds = time.perf_counter() - t0
+        train_scores, _ = evaluate_run(Path(work) / "run", train_probe, device, precision=cfg.precision,
+                                       chunk=cfg.chunk)
     result = {"scene": args.scene, "model": model_name, "overrides": overrides, "seed": args.seed,
               "mkl_cbwr": os.environ.get("MKL_CBWR"), "resolution": args.resolution, "steps": steps,
               "ms_per_step": summary.ms_per_step, "train_minutes": summary.train_seconds / 60,
               "test_views": len(test), "psnr": scores["psnr"], "ssim": scores["ssim"],
               "render_seconds_per_view": scores["render_seconds_per_view"], "eval_seconds": eval_seconds,
+              "train_views_psnr": train_scores["psnr"], "train_views": len(train_probe),
               "samples_per_ray": summary.samples_per_ray, "params": scores["params"],
               "peak_rss_mb": summary.peak_rss_mb, "probe_views": len(probe), "curve": hook.curve,
               **{f"minutes_to_{int(level)}db": minutes_to(hook.curve, level) for level in LEVELS}}
