@@ -125,6 +125,11 @@ def apply_overrides(params: dict, assignments: list[str]) -> dict[str, object]:
     return edits
 
 
+def spread(count: int, n: int) -> list[int]:
+    """``n`` indices spread evenly over ``range(count)`` (all of them where ``count <= n``)."""
+    return list(range(0, count, max(count // n, 1)))[:n]
+
+
 def minutes_to(curve: list[dict], level: float) -> float:
     for point in curve:
         if point["psnr"] >= level:
@@ -189,12 +194,10 @@ def main() -> None:
     train = load_scene(root, "train", **load)
     val = load_scene(root, "val", max_frames=member.train.eval_views, **load)
     test = load_scene(root, "test", test_split=test_split, **load)
-    spread = list(range(0, len(test), max(len(test) // args.probe_views, 1)))[:args.probe_views]
-    probe = load_scene(root, "test", test_split=test_split, indices=spread, **load)
-    # as many training frames, spread the same way: their score against the test views' separates fitting the
-    # training images from generalising to new views (and, for the dynamic scene, to new times)
-    fitted = list(range(0, len(train), max(len(train) // args.probe_views, 1)))[:args.probe_views]
-    train_probe = load_scene(root, "train", indices=fitted, **load)
+    probe = load_scene(root, "test", test_split=test_split, indices=spread(len(test), args.probe_views), **load)
+    # as many training frames: their score against the test views' separates fitting the training images from
+    # generalising to new views (and, for the dynamic scene, to new times)
+    train_probe = load_scene(root, "train", indices=spread(len(train), args.probe_views), **load)
     device = pick_device()
 
     with tempfile.TemporaryDirectory() as work:

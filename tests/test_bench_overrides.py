@@ -1,8 +1,8 @@
 """The time-to-PSNR benchmark's ``--set KEY=VALUE``: edits only keys params.yaml has, reads YAML values (1e-3 as
-a number) and names the missing key and what its section holds."""
+a number) and names the missing key and what its section holds; its probe views spread over a split."""
 import pytest
 
-from bench.time_to_psnr import apply_overrides, merge_result
+from bench.time_to_psnr import apply_overrides, merge_result, spread
 
 
 def test_set_edits_nested_keys_with_yaml_values():
@@ -39,3 +39,9 @@ def test_a_rerun_replaces_its_row_and_another_seed_is_kept_beside_it():
     assert [(r.get("seed", 0), r["psnr"]) for r in rows] == [(0, 20.0), (0, 21.0), (1, 22.0)]
     rows = merge_result(rows, _row(0, 23.0))  # same scene, model, edits and seed as the first row
     assert [(r.get("seed", 0), r["psnr"]) for r in rows] == [(0, 21.0), (1, 22.0), (0, 23.0)]
+
+
+def test_probe_views_are_spread_over_the_split_and_never_repeat():
+    assert spread(200, 8) == [0, 25, 50, 75, 100, 125, 150, 175]
+    assert spread(11, 8) == list(range(8))          # the D-NeRF lego's 11 val frames: the first 8, not 0, 1, ... twice
+    assert spread(5, 8) == [0, 1, 2, 3, 4]           # fewer frames than asked: each once
