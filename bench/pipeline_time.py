@@ -4,7 +4,8 @@ and times each stage from the moment DVC starts it to the moment it starts the n
     python -m bench.pipeline_time [--no-force] [--out bench/results/pipeline_time.json]
 
 Prints a table by stage family (``train_static@nerf5d-0`` counts under ``train_static``) and writes every stage's
-seconds to --out. Stages DVC skipped or restored from the run-cache are listed as such with their seconds. It runs in
+seconds to --out, with the machine they come from (CPU model, its matmul flags, what ``precision: auto`` picks
+there). Stages DVC skipped or restored from the run-cache are listed as such with their seconds. It runs in
 this checkout and updates its outputs and dvc.lock like any ``dvc repro``. Asserts nothing.
 """
 from __future__ import annotations
@@ -29,6 +30,21 @@ RESTORED = re.compile(r"^Stage '([^']+)' is cached - skipping run, checking out 
 
 def family(stage: str) -> str:
     return stage.split("@", 1)[0]
+
+
+def machine_record(cpuinfo: str | Path = "/proc/cpuinfo") -> dict:
+    """What a stage's time depends on: the CPU model, its matmul-relevant flags and what ``precision: auto`` picks."""
+    from nerfpipe.runtime import cpu_flags, pick_device, resolve_precision   # torch: only once the run is over
+    model = ""
+    try:
+        model = next((line.split(":", 1)[1].strip() for line in Path(cpuinfo).read_text().splitlines()
+                      if line.startswith("model name")), "")
+    except OSError:
+        pass
+    flags = cpu_flags(cpuinfo)
+    return {"cpu_model": model or platform.processor() or platform.machine(),
+            "cpu_flags": sorted(flags & {"amx_bf16", "avx512_bf16", "avx512f", "avx2"}),
+            "precision_auto": resolve_precision("auto", pick_device(), flags)}
 
 
 def main() -> None:
@@ -76,7 +92,7 @@ def main() -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"command": " ".join(cmd[1:]), "exit_code": rc, "total_seconds": total,
                                "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
-                               "families": by_family, "stages": stages}, indent=1))
+                               **machine_record(), "families": by_family, "stages": stages}, indent=1))
     sys.exit(rc)
 
 

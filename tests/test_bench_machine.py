@@ -1,0 +1,30 @@
+"""The pipeline-time benchmark records the machine its seconds come from: the CPU model, the flags that decide
+matmul speed, and what ``precision: auto`` resolves to there."""
+import torch
+
+from bench.pipeline_time import machine_record
+
+ON_CPU = not torch.cuda.is_available()
+
+AVX2_ONLY = "processor\t: 0\nmodel name\t: AMD EPYC\nflags\t\t: fpu sse2 avx fma avx2 bmi2\n"
+AMX = "model name\t: Intel Xeon\nflags\t\t: sse2 avx2 avx512f avx512_bf16 amx_bf16 amx_tile\n"
+
+
+def test_record_names_model_and_matmul_flags(tmp_path):
+    info = tmp_path / "cpuinfo"
+    info.write_text(AMX)
+    record = machine_record(info)
+    assert record["cpu_model"] == "Intel Xeon"
+    assert record["cpu_flags"] == ["amx_bf16", "avx2", "avx512_bf16", "avx512f"]   # amx_tile is not one of them
+    assert record["precision_auto"] == "bf16" or not ON_CPU      # native bf16 matmuls
+    info.write_text(AVX2_ONLY)
+    record = machine_record(info)
+    assert record["cpu_model"] == "AMD EPYC"
+    assert record["cpu_flags"] == ["avx2"]
+    assert record["precision_auto"] == "fp32" or not ON_CPU      # torch would emulate bf16: slower than fp32
+
+
+def test_record_survives_a_missing_cpuinfo(tmp_path):
+    record = machine_record(tmp_path / "absent")
+    assert record["cpu_flags"] == [] and record["cpu_model"]
+    assert record["precision_auto"] == "fp32" or not ON_CPU
