@@ -34,7 +34,7 @@ def family(stage: str) -> str:
 
 def machine_record(cpuinfo: str | Path = "/proc/cpuinfo") -> dict:
     """What a stage's time depends on: the CPU model, its matmul-relevant flags and what ``precision: auto`` picks."""
-    from nerfpipe.runtime import cpu_flags, pick_device, resolve_precision   # torch: only once the run is over
+    from nerfpipe.runtime import FAST_BF16_CPU_FLAGS, cpu_flags, pick_device, resolve_precision   # torch: after the run
     model = ""
     try:
         model = next((line.split(":", 1)[1].strip() for line in Path(cpuinfo).read_text().splitlines()
@@ -43,7 +43,7 @@ def machine_record(cpuinfo: str | Path = "/proc/cpuinfo") -> dict:
         pass
     flags = cpu_flags(cpuinfo)
     return {"cpu_model": model or platform.processor() or platform.machine(),
-            "cpu_flags": sorted(flags & {"amx_bf16", "avx512_bf16", "avx512f", "avx2"}),
+            "cpu_flags": sorted(flags & {*FAST_BF16_CPU_FLAGS, "avx512f", "avx2"}),
             "precision_auto": resolve_precision("auto", pick_device(), flags)}
 
 
