@@ -81,10 +81,16 @@ train_static:
     grid_threshold: 0.01
     grid_decay: 0.8
     grid_update_fraction: 0.25  # re-estimate 1/4 of the cells + the occupied ones per update (static: 16 % faster, -0.06 dB)
+    lr_scale: 1.0           # this member's learning rate: train.lr (and lr_final) times this
   variants:
     nerf5d:      {field: nerf5d}
     nerf3d:      {field: nerf3d}
     nerf5d_nope: {field: nerf5d_nope}
+    # beyond the report: K-Planes-style feature planes (xy, xz, yz at 3 scales) and small MLPs instead of PE + trunk.
+    # 100 px, seed 0, val PSNR: planes 8/16/32 18.08 dB (76k params), 16/32/64 19.18 (269k), 32/64/128 19.16 (1.04M);
+    # lr_scale 1 (lr 4e-3) 16.80 dB; nerf5d 17.50 dB. lego at 400 px wants 64/128/256 (README, Speed)
+    planes: {field: planes, plane_resolutions: [16, 32, 64], plane_channels: 16, depth: 2, width: 64, skips: [],
+             lr_scale: 2.5}
     # the report's point sampling on the same field: stratified 32 + hierarchical 32 through one network
     # the report's hierarchical sampling (64 + 128 samples there): one line away; here it costs 3x a default member
     # nerf5d_hier: {field: nerf5d, point_sampler: hierarchical, n_coarse: 16, n_fine: 16}
@@ -129,6 +135,7 @@ pretrain:
     grid_threshold: 0.01
     grid_decay: 0.8
     grid_update_fraction: 1.0   # every cell every update: 1/4 cost 0.3-0.4 dB on the moving scene (bench/levers.py)
+    lr_scale: 1.0           # this member's learning rate: train.lr (and lr_final) times this
   models:
     tnerf: {field: tnerf, time_freqs: 6}
     dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0,

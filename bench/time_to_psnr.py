@@ -4,6 +4,8 @@ a fixed subset of the test views at regular steps, then on every test view at th
     python -m bench.time_to_psnr lego                 # nerf_synthetic/lego, nerf5d, scored on its 200 test views
     python -m bench.time_to_psnr dnerf_lego tnerf     # dnerf/lego (val frames as test), T-NeRF
     python -m bench.time_to_psnr dnerf_lego dnerf     # ... D-NeRF
+    python -m bench.time_to_psnr lego planes --set 'train_static.variants.planes.plane_resolutions=[64,128,256]'
+                                                      # the feature-plane field, at planes for 400 px
     [--minutes 20 | --steps N] [--probe-views 8] [--evals 20] [--resolution 400]
     [--set pretrain.models.dnerf.time_freqs=4 ...] [--out bench/results/time_to_psnr.json]
     python -m bench.time_to_psnr --table              # the results so far as a markdown table (README)
@@ -30,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from bench.pipeline_time import machine_record
 from nerfpipe import metrics
 from nerfpipe.config import load_params
 from nerfpipe.config.nerf import NeRFTrainConfig, member_run
@@ -42,7 +45,7 @@ from nerfpipe.train import StepContext, train_nerf
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
-SCENES = {"lego": ("nerf_synthetic/lego", "static", "test", ("nerf5d",)),
+SCENES = {"lego": ("nerf_synthetic/lego", "static", "test", ("nerf5d", "planes")),
           "dnerf_lego": ("dnerf/lego", "dynamic", "val", ("tnerf", "dnerf"))}
 LEVELS = (20.0, 25.0, 28.0)
 
@@ -144,11 +147,21 @@ def merge_result(rows: list[dict], result: dict) -> list[dict]:
     return [r for r in rows if key(r) != key(result)] + [result]
 
 
+def machine_label(r: dict) -> str:
+    """'AMX, bf16' / 'AVX2, fp32' from a result's machine record; results from before the record say so."""
+    if "cpu_flags" not in r:
+        return "not recorded"
+    flags = set(r["cpu_flags"])
+    kind = next((name for name, has in (("AMX", any(f.startswith("amx") for f in flags)),
+                                        ("AVX-512", "avx512f" in flags), ("AVX2", "avx2" in flags)) if has), "CPU")
+    return f"{kind}, {r['precision_auto']}"
+
+
 def markdown_table(rows: list[dict]) -> str:
     def minutes(v: float) -> str:
         return "not reached" if math.isnan(v) else f"{v:.1f}"
     lines = ["| scene, model | steps (ms/step) | min to 20 / 25 / 28 dB | PSNR / SSIM at the end (minutes) "
-             "| test views | s per view | peak RSS |", "|---|---|---|---|---|---|---|"]
+             "| test views | s per view | peak RSS | CPU, precision |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         reach = " / ".join(minutes(r[f"minutes_to_{int(level)}db"]) for level in LEVELS)
         edits = ", ".join(f"{k.rsplit('.', 1)[-1]} {format(v, 'g') if isinstance(v, float) else v}"
@@ -157,7 +170,7 @@ def markdown_table(rows: list[dict]) -> str:
         name = f"{r['scene']} {r['model']}" + (f" ({edits})" if edits else "")
         lines.append(f"| {name} | {r['steps']} ({r['ms_per_step']:.1f}) | {reach} | "
                      f"{r['psnr']:.2f} / {r['ssim']:.3f} ({r['train_minutes']:.1f}) | {r['test_views']} | "
-                     f"{r['render_seconds_per_view']:.2f} | {r['peak_rss_mb'] / 1024:.1f} GB |")
+                     f"{r['render_seconds_per_view']:.2f} | {r['peak_rss_mb'] / 1024:.1f} GB | {machine_label(r)} |")
     return "\n".join(lines)
 
 
@@ -234,7 +247,8 @@ def main() -> None:
               "train_views_psnr": train_scores["psnr"], "train_views": len(train_probe),
               "samples_per_ray": summary.samples_per_ray, "params": scores["params"],
               "peak_rss_mb": summary.peak_rss_mb, "probe_views": len(probe), "curve": hook.curve,
-              **{f"minutes_to_{int(level)}db": minutes_to(hook.curve, level) for level in LEVELS}}
+              **{f"minutes_to_{int(level)}db": minutes_to(hook.curve, level) for level in LEVELS},
+              **machine_record()}
     print(json.dumps({k: v for k, v in result.items() if k != "curve"}, indent=1))
     out = Path(args.out)
     rows = json.loads(out.read_text()) if out.is_file() else []

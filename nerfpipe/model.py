@@ -27,6 +27,9 @@ SUMMARY_FILE = "summary.json"     # the training run's cost and state (timings: 
 
 def field_kwargs(cfg: FieldConfig) -> dict:
     """make_field arguments of a config: only the knobs its field kind uses."""
+    if cfg.field == "planes":
+        return dict(resolutions=tuple(cfg.plane_resolutions), channels=cfg.plane_channels, depth=cfg.depth,
+                    width=cfg.width, dir_freqs=cfg.dir_freqs, bound=cfg.scene_bound)
     kw = dict(depth=cfg.depth, width=cfg.width, skips=tuple(cfg.skips))
     if cfg.field != "nerf5d_nope":
         kw["xyz_freqs"] = cfg.xyz_freqs

@@ -204,6 +204,7 @@ def static_section(inp: Inputs) -> list[str]:
                 _line("no difference between 5D and 3D (the default scene does have a glossy dome)",
                       verdicts.no_difference(d), d, "psnr"), ""]
     out += _point_sampler_lines(t, runs)
+    out += _planes_lines(t, runs)
     if "steps" in t:
         lo, hi = int(t["steps"].min()), int(t["steps"].max())
         out += [f"All variants trained {lo if lo == hi else f'{lo}-{hi}'} steps "
@@ -212,6 +213,28 @@ def static_section(inp: Inputs) -> list[str]:
     out += ["![training curves](figures/static/curves.png)", "", "![test view](figures/static/views.png)", "",
             "![speed vs accuracy](figures/static/speed_accuracy.png)", "",
             "Turntable of the best variant: [turntable.gif](figures/static/turntable.gif)", ""]
+    return out
+
+
+def _planes_lines(t: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
+    """Beyond the report: each feature-plane member against the 5D NeRF, paired by seed, with the cost of each."""
+    if runs.empty or "nerf5d" not in set(runs["name"]):
+        return []
+    names = [n for n in t.loc[t["field"] == "planes", "name"] if n in set(runs["name"])]
+    base = t[t["name"] == "nerf5d"].iloc[0]
+    out = []
+    for name in names:
+        p = t[t["name"] == name].iloc[0]
+        out += [f"(beyond the report) `{name}`, K-Planes-style feature planes with two small MLPs instead of PE and "
+                f"a trunk (`train_static.variants.{name}`), against the 5D NeRF, the same seeds and steps: "
+                f"{int(p['params']):,} vs {int(base['params']):,} parameters, {p['train_seconds']:.0f} vs "
+                f"{base['train_seconds']:.0f} s of training "
+                f"({ratio_phrase(base['train_seconds'], p['train_seconds'])}).", ""]
+        for metric, label in (("psnr", "PSNR"), ("ssim", "SSIM"), ("detail", "detail ratio")):
+            if metric in runs:
+                d = _paired(runs, "name", name, "nerf5d", metric)
+                out.append(_line(f"`{name}` beats the 5D NeRF in {label}", verdicts.better(d), d, metric))
+        out.append("")
     return out
 
 

@@ -138,12 +138,13 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
         model, start_step, start_optimizer = build_model(field_cfg, device), 0, None
     if train_cfg.steps <= start_step:
         raise ValueError(f"train steps {train_cfg.steps} must exceed the starting step {start_step}")
-    optimizer = torch.optim.Adam(model.parameters(), lr=train_cfg.lr)
+    lr = train_cfg.lr * field_cfg.lr_scale     # the decay's ratio lr_final / lr is the same for every member
+    optimizer = torch.optim.Adam(model.parameters(), lr=lr)
     if start_optimizer is not None:
         optimizer.load_state_dict(start_optimizer)
         for group in optimizer.param_groups:
-            group["lr"] = train_cfg.lr
-            group["initial_lr"] = train_cfg.lr
+            group["lr"] = lr
+            group["initial_lr"] = lr
     span = train_cfg.steps - start_step
     gamma = (train_cfg.lr_final / train_cfg.lr) ** (1.0 / span)
     scheduler = torch.optim.lr_scheduler.ExponentialLR(optimizer, gamma)

@@ -67,11 +67,13 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
 TINY_STATIC_VARIANTS = {
     "nerf5d": {"field": "nerf5d", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8, "fine_network": True},
     "nerf3d": {"field": "nerf3d"},
-    "nerf5d_nope": {"field": "nerf5d_nope", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8}}
+    "nerf5d_nope": {"field": "nerf5d_nope", "point_sampler": "hierarchical", "n_coarse": 8, "n_fine": 8},
+    "planes": {"field": "planes", "plane_resolutions": [8, 16], "plane_channels": 4, "depth": 1, "width": 16,
+               "skips": [], "lr_scale": 2.5}}
 
 
 def tiny_run_params(p: dict) -> None:
-    """The params of the shared tiny run (conftest.py ``tiny_run``): every stage, one seed, three static members."""
+    """The params of the shared tiny run (conftest.py ``tiny_run``): every stage, one seed, four static members."""
     tiny_params(p)
     p["train_static"]["variants"] = copy.deepcopy(TINY_STATIC_VARIANTS)
 

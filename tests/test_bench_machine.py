@@ -28,3 +28,10 @@ def test_record_survives_a_missing_cpuinfo(tmp_path):
     record = machine_record(tmp_path / "absent")
     assert record["cpu_flags"] == [] and record["cpu_model"]
     assert record["precision_auto"] == "fp32" or not ON_CPU
+
+
+def test_time_to_psnr_rows_name_their_machine_or_say_it_was_not_recorded():
+    from bench.time_to_psnr import machine_label
+    assert machine_label({"cpu_flags": ["amx_bf16", "avx2", "avx512f"], "precision_auto": "bf16"}) == "AMX, bf16"
+    assert machine_label({"cpu_flags": ["avx2"], "precision_auto": "fp32"}) == "AVX2, fp32"
+    assert machine_label({"psnr": 25.0}) == "not recorded"

@@ -130,7 +130,7 @@ def test_members_removed_added_and_renamed_run_end_to_end_and_write_only_theirs(
     repo = copy_run(tiny_run, tmp_path / "repo")          # every default member has run and is committed
 
     def fewer_members(p):
-        p["train_static"]["variants"] = {"n3": {"field": "nerf3d"}}          # three removed, one renamed
+        p["train_static"]["variants"] = {"n3": {"field": "nerf3d"}}          # the others removed, one renamed
         # tnerf removed, a new name added
         p["pretrain"]["models"] = {"dnerf": p["pretrain"]["models"]["dnerf"], "t2": {"field": "tnerf", "time_freqs": 4}}
         p["capacity"]["static"]["member"], p["capacity"]["dynamic"]["member"] = "n3", "t2"

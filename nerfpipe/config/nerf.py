@@ -8,8 +8,8 @@ from typing import Literal, Mapping
 from nerfpipe.config.core import ConfigError, Precision, build, load_list, load_section, member_names, section, spec
 from nerfpipe.config.scenes import EVAL_LOAD_KEYS, TRAIN_LOAD_KEYS, SceneLoadConfig
 
-FieldKind = Literal["nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf"]
-STATIC_FIELDS = ("nerf5d", "nerf3d", "nerf5d_nope")
+FieldKind = Literal["nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf", "planes"]
+STATIC_FIELDS = ("nerf5d", "nerf3d", "nerf5d_nope", "planes")   # planes: a K-Planes-style field, beyond the report
 DYNAMIC_FIELDS = ("tnerf", "dnerf")
 PointSampler = Literal["hierarchical", "occupancy"]
 # dnerf's deformation head: "uniform" is torch's default Linear init (as the official D-NeRF code), so at the start
@@ -46,6 +46,13 @@ class FieldConfig:
     deform_skips: tuple[int, ...] | None = spec(None, lo=0, hi=15)   # joins PE(x) only, as D-NeRF's code
     deform_l1: float | None = spec(None, lo=0.0, hi=100.0)            # dnerf: weight of mean |dx|_1 in the loss
     deform_head_init: DeformHeadInit | None = None                    # dnerf: the deformation's output layer
+    # planes: texels per side of its xy / xz / yz feature planes, one scale each, and features per plane and scale;
+    # its depth x width is the colour MLP (nerfpipe/fields/planes.py), and it ignores xyz_freqs
+    plane_resolutions: tuple[int, ...] | None = spec(None, lo=2, hi=2048)
+    plane_channels: int | None = spec(None, lo=1, hi=256)
+    # multiplies the stage's train.lr and train.lr_final for this member: a field whose parameters are table entries
+    # (planes) learns at several times an MLP's rate
+    lr_scale: float = spec(1.0, lo=0.0, lo_open=True, hi=1000.0)
     # hierarchical: NeRF's stratified + importance samples over [near, far]. occupancy: n_coarse stratified samples
     # over the ray's chord through the scene box, of which only those in occupied grid cells reach the network.
     point_sampler: PointSampler = "hierarchical"
@@ -72,17 +79,19 @@ class FieldConfig:
         if self.point_sampler == "hierarchical" and self.n_fine > 0 and self.n_coarse < 3:
             raise ConfigError(f"{path}.n_coarse: hierarchical sampling needs >= 3 coarse samples, got {self.n_coarse}")
         _check_skips(self.skips, self.depth, f"{path}.skips")
-        needs = {"time_freqs": self.field in DYNAMIC_FIELDS,
-                 "deform_depth": self.field == "dnerf", "deform_width": self.field == "dnerf",
-                 "deform_skips": self.field == "dnerf", "deform_l1": self.field == "dnerf",
-                 "deform_head_init": self.field == "dnerf"}
-        for key, needed in needs.items():
-            value = getattr(self, key)
+        if self.field == "planes" and self.skips:
+            raise ConfigError(f"{path}.skips: field 'planes' has no PE(x) trunk to skip into; set skips: [] "
+                              f"(got {list(self.skips)})")
+        users = {"time_freqs": DYNAMIC_FIELDS, "deform_depth": ("dnerf",), "deform_width": ("dnerf",),
+                 "deform_skips": ("dnerf",), "deform_l1": ("dnerf",), "deform_head_init": ("dnerf",),
+                 "plane_resolutions": ("planes",), "plane_channels": ("planes",)}
+        for key, fields in users.items():
+            value, needed = getattr(self, key), self.field in fields
             if needed and value is None:
                 raise ConfigError(f"{path}.{key}: missing; field {self.field!r} needs it")
             if not needed and value is not None:
-                users = "tnerf and dnerf" if key == "time_freqs" else "dnerf"
-                raise ConfigError(f"{path}.{key}: only {users} use it; remove it for field {self.field!r}")
+                raise ConfigError(f"{path}.{key}: only {' and '.join(fields)} use it; remove it for field "
+                                  f"{self.field!r}")
         if self.field == "dnerf":
             _check_skips(self.deform_skips, self.deform_depth, f"{path}.deform_skips")
 

@@ -9,13 +9,14 @@ from torch import nn
 
 from .dnerf import DNeRFField
 from .nerf import NeRFField
+from .planes import TriPlaneField
 
 # T-NeRF time frequencies. t lies in [0, 1] with 100-200 training frames (spacing 0.005-0.01). With L = 6 the finest
 # band sin(2^5 pi t) has half-period 1/32 ~ 3-6 frames: fine enough for the fast scenes (bouncingballs), too coarse
 # to memorise single frames, which would break interpolation to the held-out times between training frames.
 TNERF_TIME_FREQS = 6
 
-FIELD_KINDS = ("nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf")
+FIELD_KINDS = ("nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf", "planes")
 _DEFORM_KEYS = ("deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs", "time_freqs", "deform_l1",
                 "deform_head_init")
 
@@ -34,7 +35,14 @@ def make_field(kind: str, **kw) -> nn.Module:
     plus a deformation MLP: ``deform_depth`` / ``deform_width`` (default: the canonical depth / width),
     ``deform_skips`` (default (4,), PE(x) only), ``deform_xyz_freqs`` (default: the canonical xyz_freqs),
     ``time_freqs`` (10), ``deform_head_init`` ("uniform", torch's default, or "zero": dx = 0 at the start).
+    planes: a :class:`TriPlaneField` (``resolutions``, ``channels``, ``depth`` / ``width`` of its colour MLP,
+    ``dir_freqs``, ``bound``); it has no PE(x) trunk, so no ``skips`` or ``xyz_freqs``.
     """
+    if kind == "planes":
+        try:
+            return TriPlaneField(**kw)
+        except TypeError as exc:
+            raise TypeError(f"make_field('planes'): {exc}") from exc
     base = dict(xyz_freqs=10, dir_freqs=4, use_directions=True)
     depth = kw.get("depth", 8)
     kw.setdefault("skips", _default_skips(depth))
@@ -65,4 +73,4 @@ def make_field(kind: str, **kw) -> nn.Module:
     raise ValueError(f"unknown field kind {kind!r}; allowed: {', '.join(FIELD_KINDS)}")
 
 
-__all__ = ["DNeRFField", "FIELD_KINDS", "NeRFField", "TNERF_TIME_FREQS", "make_field"]
+__all__ = ["DNeRFField", "FIELD_KINDS", "NeRFField", "TNERF_TIME_FREQS", "TriPlaneField", "make_field"]
