@@ -5,7 +5,7 @@ a fixed subset of the test views at regular steps, then on every test view at th
     python -m bench.time_to_psnr dnerf_lego tnerf     # dnerf/lego (val frames as test), T-NeRF
     python -m bench.time_to_psnr dnerf_lego dnerf     # ... D-NeRF
     python -m bench.time_to_psnr lego planes --set 'train_static.variants.planes.plane_resolutions=[64,128,256]'
-                                                      # the feature-plane field, at planes for 400 px
+                                                      # the feature-plane field, planes sized for 400 px
     [--minutes 20 | --steps N] [--probe-views 8] [--evals 20] [--resolution 400]
     [--set pretrain.models.dnerf.time_freqs=4 ...] [--out bench/results/time_to_psnr.json]
     python -m bench.time_to_psnr --table              # the results so far as a markdown table (README)
