@@ -1,5 +1,6 @@
-"""One Adam step on the default field's parameters (4x128, PE 10/4): the default per-tensor loop, `foreach` and
-`fused` (one kernel per tensor), in ms on this machine. Asserts nothing.
+"""One Adam step on the default field's parameters (4x128, PE 10/4) and on a lego-sized ``planes`` field (64/128/256
+texels, 16 channels): the per-tensor loop (torch's default), `foreach` and `fused` (one kernel per tensor, what
+nerfpipe.runtime.make_adam picks), in ms on this machine. Asserts nothing.
 
     python -m bench.adam_step [--steps 500]
 """
@@ -11,18 +12,19 @@ import time
 import torch
 
 from nerfpipe.fields.nerf import NeRFField
+from nerfpipe.fields.planes import TriPlaneField
 from nerfpipe.mlp import count_parameters
 from nerfpipe.runtime import configure_runtime
 
 VARIANTS = {"loop (default)": {}, "foreach": {"foreach": True}, "fused": {"fused": True}}
 
 
-def default_field() -> NeRFField:
-    return NeRFField(depth=4, width=128, skips=(), xyz_freqs=10, dir_freqs=4)
+FIELDS = {"nerf5d 4x128": lambda: NeRFField(depth=4, width=128, skips=(), xyz_freqs=10, dir_freqs=4),
+          "planes 64/128/256": lambda: TriPlaneField(resolutions=(64, 128, 256), channels=16)}
 
 
-def time_step(options: dict, steps: int) -> float:
-    field = default_field()
+def time_step(make_field, options: dict, steps: int) -> float:
+    field = make_field()
     optimizer = torch.optim.Adam(field.parameters(), lr=1e-3, **options)
     for p in field.parameters():
         p.grad = torch.randn_like(p)
@@ -39,10 +41,11 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=500)
     args = ap.parse_args()
     configure_runtime()
-    n = count_parameters(default_field())
-    print(f"Adam step on {n} parameters ({torch.get_num_threads()} threads)")
-    for name, options in VARIANTS.items():
-        print(f"{name:<15} {time_step(options, args.steps):.3f} ms")
+    for field_name, make_field in FIELDS.items():
+        print(f"Adam step on {field_name}: {count_parameters(make_field())} parameters "
+              f"({torch.get_num_threads()} threads)")
+        for name, options in VARIANTS.items():
+            print(f"  {name:<15} {time_step(make_field, options, args.steps):.3f} ms")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@ Every (model, lever) trains in a fresh process, so no lever inherits another's c
 gets oneDNN's default kernel cache (1024), as the code before the levers had.
 
 Levers (see LEVERS): padded network batches (nerfpipe.render.batching), in-place ReLU (nerfpipe.mlp), grid
-updates through the density head only (nerfpipe.render.occupancy), and the options tried and not kept: the grid
+updates through the density head only (nerfpipe.render.occupancy), torch's fused Adam (nerfpipe.runtime.make_adam;
+the planes field's millions of texels gain most), and the options tried and not kept: the grid
 re-estimating 1/4 of its cells per update, updating every 32 steps, 4096 rays per step for a quarter of the steps
 (learning rate x sqrt(4)), one thread, and `torch.compile` of the MLPs (inductor's C++ backend; where it cannot
 compile, the row records the error and the run goes on eagerly). ``ms_per_step`` is the whole run's mean
@@ -33,34 +34,37 @@ from nerfpipe.data.from_config import load_split
 from nerfpipe.evaluate import evaluate_run
 from nerfpipe import mlp
 from nerfpipe.render import batching, occupancy
-from nerfpipe.runtime import configure_runtime, pick_device
+from nerfpipe import train as trainer
+from nerfpipe.runtime import configure_runtime, make_adam, pick_device
 from nerfpipe.train import train_nerf
 
 ORIGINAL_FORWARD = mlp.MLP.forward
 
 # name: (padded batches, in-place ReLU, density-only grid updates, grid update fraction, grid_update_every x,
-#        batch multiplier, threads, torch.compile of every MLP); cumulative from "before" (the code without these
-#        levers) to "now".
+#        batch multiplier, threads, torch.compile of every MLP, fused Adam); cumulative from "before" (the code
+#        without these levers) to "now".
 LEVERS = {
-    "before": (False, False, False, 1.0, 1, 1, None, False),
-    "+pad": (True, False, False, 1.0, 1, 1, None, False),
-    "+pad+relu_": (True, True, False, 1.0, 1, 1, None, False),
-    "now (+density-only updates)": (True, True, True, 1.0, 1, 1, None, False),
-    "now, grid fraction 1/4": (True, True, True, 0.25, 1, 1, None, False),
-    "now, grid every 32 steps": (True, True, True, 1.0, 2, 1, None, False),
-    "now, 4096 rays, 1/4 steps": (True, True, True, 1.0, 1, 4, None, False),
-    "now, 1 thread": (True, True, True, 1.0, 1, 1, 1, False),
-    "now, torch.compile": (True, True, True, 1.0, 1, 1, None, True),
+    "before": (False, False, False, 1.0, 1, 1, None, False, False),
+    "+pad": (True, False, False, 1.0, 1, 1, None, False, False),
+    "+pad+relu_": (True, True, False, 1.0, 1, 1, None, False, False),
+    "now (+density-only updates)": (True, True, True, 1.0, 1, 1, None, False, False),
+    "now (+fused Adam)": (True, True, True, 1.0, 1, 1, None, False, True),
+    "now, grid fraction 1/4": (True, True, True, 0.25, 1, 1, None, False, True),
+    "now, grid every 32 steps": (True, True, True, 1.0, 2, 1, None, False, True),
+    "now, 4096 rays, 1/4 steps": (True, True, True, 1.0, 1, 4, None, False, True),
+    "now, 1 thread": (True, True, True, 1.0, 1, 1, 1, False, True),
+    "now, torch.compile": (True, True, True, 1.0, 1, 1, None, True, True),
 }
 
 
 def run(params, name: str, lever: str, steps: int, batch_rays: int | None = None) -> dict:
-    pad, inplace, density_only, fraction, every_mult, batch_mult, threads, compiled = LEVERS[lever]
+    pad, inplace, density_only, fraction, every_mult, batch_mult, threads, compiled, fused = LEVERS[lever]
     configure_runtime(threads)
     compile_error = None
     if compiled:                        # every MLP's forward through inductor; state_dict keys stay the same
         mlp.MLP.forward = torch.compile(ORIGINAL_FORWARD)
     batching.ENABLED, mlp.INPLACE_RELU, occupancy.DENSITY_ONLY = pad, inplace, density_only
+    trainer.make_adam = make_adam if fused else (lambda parameters, lr: torch.optim.Adam(parameters, lr=lr))
     member, scene = setup(params, name)
     field = dataclasses.replace(member.field, grid_update_fraction=fraction)
     rays = batch_rays or member.train.batch_rays

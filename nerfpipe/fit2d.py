@@ -20,7 +20,7 @@ from .checkpoints import ResumeStore
 from .config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
 from .encoding import PAPER_BASE, PositionalEncoding
 from .mlp import MLP, count_parameters
-from .runtime import autocast, resolve_precision, seed_everything
+from .runtime import autocast, make_adam, resolve_precision, seed_everything
 from .tracking import RunLog
 from .utils import array_digest, fingerprint, progress_bar
 
@@ -80,7 +80,7 @@ def fit_image(image: np.ndarray, model_cfg: Fit2DModelConfig, train_cfg: Fit2DTr
     height, width = image.shape[:2]
     generator = seed_everything(seed)
     model = ImageField(model_cfg).to(device)
-    optimizer = torch.optim.Adam(model.parameters(), lr=train_cfg.lr)
+    optimizer = make_adam(model.parameters(), train_cfg.lr)
     coords = pixel_coordinates(height, width).to(device)
     target = torch.from_numpy(image).reshape(-1, 3).to(device)
     n_pixels = coords.shape[0]

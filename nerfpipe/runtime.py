@@ -39,6 +39,17 @@ def configure_runtime(threads: int | None = None) -> dict:
             "device": "cuda" if torch.cuda.is_available() else "cpu"}
 
 
+def make_adam(parameters, lr: float) -> torch.optim.Adam:
+    """Adam with torch's fused kernel (one pass per tensor instead of a dozen element-wise ops) where the device has
+    it (CPU and CUDA), plain Adam elsewhere. Same update rule; on the 4.1M parameters of a lego-sized ``planes``
+    field a step costs 4.6 ms against 24.6 (README, Speed)."""
+    parameters = list(parameters)
+    try:
+        return torch.optim.Adam(parameters, lr=lr, fused=True)
+    except RuntimeError:                     # no fused kernel for this device or dtype
+        return torch.optim.Adam(parameters, lr=lr)
+
+
 def seed_everything(seed: int) -> torch.Generator:
     random.seed(seed)
     np.random.seed(seed % (2 ** 32))

@@ -29,7 +29,7 @@ from .data.from_config import load_split
 from .model import MODEL_FILE, SUMMARY_FILE, NeRFModel, build_model, config_to_dict, load_model, render_views, save_model
 from .pixel_sampler import OneFrameSampler, PixelSampler, RayBank
 from .runs import RunLayout
-from .runtime import autocast, pick_device, resolve_precision, seed_everything
+from .runtime import autocast, make_adam, pick_device, resolve_precision, seed_everything
 from .tracking import RunLog
 from .utils import array_digest, fingerprint, peak_rss_mb, progress_bar, write_json
 from .profiling import phase
@@ -139,7 +139,7 @@ def train_nerf(field_cfg: FieldConfig, train_cfg: NeRFTrainConfig, train_data: S
     if train_cfg.steps <= start_step:
         raise ValueError(f"train steps {train_cfg.steps} must exceed the starting step {start_step}")
     lr = train_cfg.lr * field_cfg.lr_scale     # the decay's ratio lr_final / lr is the same for every member
-    optimizer = torch.optim.Adam(model.parameters(), lr=lr)
+    optimizer = make_adam(model.parameters(), lr)
     if start_optimizer is not None:
         optimizer.load_state_dict(start_optimizer)
         for group in optimizer.param_groups:

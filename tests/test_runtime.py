@@ -1,5 +1,5 @@
 """`precision: auto` picks bf16 only where bf16 matmuls run natively; runs record what it resolved to; importing
-nerfpipe pins MKL to its reproducible code path."""
+nerfpipe pins MKL to its reproducible code path; the trainers' Adam is torch's fused one where the device has it."""
 import os
 import subprocess
 import sys
@@ -7,7 +7,7 @@ import sys
 import pytest
 import torch
 
-from nerfpipe.runtime import autocast, cpu_flags, resolve_precision
+from nerfpipe.runtime import autocast, cpu_flags, make_adam, resolve_precision
 
 CPU = torch.device("cpu")
 
@@ -55,3 +55,29 @@ def test_importing_nerfpipe_pins_mkl_to_one_code_path_unless_the_user_chose_one(
     probe = "import nerfpipe, os, torch; print(os.environ['MKL_CBWR'])"
     out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == expected
+
+
+def test_make_adam_is_fused_on_the_cpu_and_takes_adams_first_step():
+    # Adam's first step from zero moments: m_hat = g, v_hat = g^2, so p <- p - lr * g / (|g| + eps)
+    p = torch.nn.Parameter(torch.tensor([1.0, -2.0, 0.5]))
+    g = torch.tensor([0.3, -4.0, 1e-3])
+    optimizer = make_adam([p], lr=0.1)
+    assert optimizer.defaults["fused"] is True
+    p.grad = g.clone()
+    optimizer.step()
+    expected = torch.tensor([1.0, -2.0, 0.5]) - 0.1 * g / (g.abs() + 1e-8)
+    assert torch.allclose(p.detach(), expected, rtol=0, atol=1e-6)
+
+
+def test_make_adam_falls_back_to_plain_adam_without_a_fused_kernel(monkeypatch):
+    real_adam = torch.optim.Adam
+
+    def adam_without_fused(params, lr, fused=None):
+        if fused:
+            raise RuntimeError("`fused=True` requires all the params to be floating point Tensors of supported devices")
+        return real_adam(params, lr=lr)
+
+    monkeypatch.setattr(torch.optim, "Adam", adam_without_fused)
+    p = torch.nn.Parameter(torch.zeros(2))
+    optimizer = make_adam(iter([p]), lr=0.01)     # a generator: the fallback must still see the parameters
+    assert not optimizer.defaults.get("fused") and optimizer.param_groups[0]["params"] == [p]

@@ -38,15 +38,12 @@ def make_field(kind: str, **kw) -> nn.Module:
     planes: a :class:`TriPlaneField` (``resolutions``, ``channels``, ``depth`` / ``width`` of its colour MLP,
     ``dir_freqs``, ``bound``); it has no PE(x) trunk, so no ``skips`` or ``xyz_freqs``.
     """
-    if kind == "planes":
-        try:
-            return TriPlaneField(**kw)
-        except TypeError as exc:
-            raise TypeError(f"make_field('planes'): {exc}") from exc
     base = dict(xyz_freqs=10, dir_freqs=4, use_directions=True)
     depth = kw.get("depth", 8)
-    kw.setdefault("skips", _default_skips(depth))
     try:
+        if kind == "planes":
+            return TriPlaneField(**kw)
+        kw.setdefault("skips", _default_skips(depth))
         if kind == "nerf5d":
             return NeRFField(**{**base, **kw})
         if kind == "nerf3d":
