@@ -4,9 +4,10 @@ and times each stage from the moment DVC starts it to the moment it starts the n
     python -m bench.pipeline_time [--no-force] [--out bench/results/pipeline_time.json]
 
 Prints a table by stage family (``train_static@nerf5d-0`` counts under ``train_static``) and writes every stage's
-seconds to --out, with the machine they come from (CPU model, its matmul flags, what ``precision: auto`` picks
-there). Stages DVC skipped or restored from the run-cache are listed as such with their seconds. It runs in
-this checkout and updates its outputs and dvc.lock like any ``dvc repro``. Asserts nothing.
+seconds to --out, with the date, the git revision it ran (``-dirty`` where the tree had edits) and the machine
+they come from (CPU model, its matmul flags, what ``precision: auto`` picks there). Stages DVC skipped or
+restored from the run-cache are listed as such with their seconds. It runs in this checkout and updates its
+outputs and dvc.lock like any ``dvc repro``. Asserts nothing.
 """
 from __future__ import annotations
 
@@ -57,6 +58,8 @@ def main() -> None:
     if dvc is None:
         sys.exit("bench.pipeline_time: no `dvc` next to this Python or on PATH (run `make setup` first)")
     cmd = [dvc, "repro"] + ([] if args.no_force else ["--force"])
+    revision = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=REPO, capture_output=True,
+                              text=True).stdout.strip() or None              # before the run dirties dvc.lock
     env = dict(os.environ, PATH=path, DVC_NO_ANALYTICS="1", PYTHONUNBUFFERED="1")
     stages: list[dict] = []
     current: dict | None = None
@@ -91,6 +94,7 @@ def main() -> None:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"command": " ".join(cmd[1:]), "exit_code": rc, "total_seconds": total,
+                               "date": time.strftime("%Y-%m-%d", time.gmtime()), "revision": revision,
                                "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
                                **machine_record(), "families": by_family, "stages": stages}, indent=1))
     sys.exit(rc)
