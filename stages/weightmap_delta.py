@@ -18,7 +18,7 @@ from nerfpipe.config.scenes import TRAIN_LOAD_KEYS, SceneLoadConfig
 from nerfpipe.data.from_config import load_split
 from nerfpipe.model import load_model
 from nerfpipe.runs import RunLayout
-from nerfpipe.runtime import autocast, pick_device
+from nerfpipe.runtime import autocast, pick_device, resolve_precision
 from nerfpipe.utils import peak_rss_mb, write_json
 from nerfpipe.weightmap_figures import plot_delta_map
 from nerfpipe.weightmaps import delta_map, mask_scores, threshold_value
@@ -52,7 +52,8 @@ def run(cfg: DeltaMapRun, args) -> None:
     bound = model.cfg.scene_bound if model.cfg.point_sampler == "occupancy" else None
     t0 = time.perf_counter()
     density = model.coarse.density if cfg.map.weighting == "render" else None
-    with autocast(device, "bf16"):
+    precision = resolve_precision(cfg.map.precision, device)
+    with autocast(device, precision):
         delta = delta_map(model.coarse.deformation, train, cfg.map.n_samples, device, bound=bound,
                           chunk=cfg.map.chunk, density=density)
     level = threshold_value(delta, cfg.map.threshold.method, cfg.map.threshold.value)
@@ -66,8 +67,8 @@ def run(cfg: DeltaMapRun, args) -> None:
     if train.masks is not None:
         scores.update(mask_scores(mask, train.masks))
     info = {"model": cfg.map.model, "seed": args.seed, "n_samples": cfg.map.n_samples,
-            "weighting": cfg.map.weighting, "method": cfg.map.threshold.method, **scores, "map_seconds": seconds,
-            "peak_rss_mb": peak_rss_mb()}
+            "weighting": cfg.map.weighting, "method": cfg.map.threshold.method, "map_precision": precision, **scores,
+            "map_seconds": seconds, "peak_rss_mb": peak_rss_mb()}
     write_json(info, out / "info.json")
     write_json({k: v for k, v in info.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
                Path("metrics/weightmaps") / f"delta-{args.seed}.json")

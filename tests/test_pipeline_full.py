@@ -58,6 +58,8 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
     # the delta mask is scored against the ground-truth motion masks of the procedural scene
     delta = json.loads((repo / "metrics/weightmaps/delta-0.json").read_text())
     assert {"iou", "precision", "recall", "threshold", "mask_fraction"} <= set(delta)
+    # the map runs at the precision its params name (tiny: fp32), not at a fixed bf16
+    assert json.loads((repo / "runs/weightmaps/delta-0/info.json").read_text())["map_precision"] == "fp32"
     for fig in ("weightmaps/mse-0.png", "weightmaps/delta-1.png", "finetune/curves.png", "finetune/dnerf_frames.png",
                 "finetune/tnerf_crops.png"):
         img = iio.imread(repo / "reports/figures" / fig)

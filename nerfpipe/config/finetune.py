@@ -47,6 +47,7 @@ class DeltaMapConfig:
     # sum: the report's plain sum of |dx| along the ray; render: each point weighted by its volume-rendering weight
     weighting: Literal["sum", "render"] = "sum"
     threshold: ThresholdConfig = spec(default_factory=ThresholdConfig)
+    precision: Precision = "auto"
     chunk: int = spec(4096, lo=64, hi=1 << 22)
 
 
