@@ -163,10 +163,10 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     chunk: 8192
   delta:
     model: dnerf            # a pretrained D-NeRF: its deformation dx marks the moving region
-    n_samples: 16           # equally spaced points per ray (over the scene box); 64 costs 4x (250 s per map here)
+    n_samples: 16           # equally spaced points per ray (over the scene box); 64 costs 4x the time
     weighting: sum          # sum: the report's plain sum of |dx| along the ray; render: weighted by the render weights
     threshold: {method: otsu, value: 0.0}   # otsu | quantile (value in (0, 1)) | absolute (value >= 0)
-    precision: auto         # bf16 only where native: emulated bf16 took 84 s a map on 2 AVX2 cores, fp32 10 s
+    precision: auto         # bf16 only where native: emulated bf16 took 83 s a map on 2 AVX2 cores, fp32 13-18 s
     chunk: 4096
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)

@@ -52,17 +52,13 @@ class HalfClock:
 
 
 def apply_lever(name: str) -> None:
-    """bench.levers' toggles of this revision (the code before them had none)."""
-    import torch
-    from bench.levers import LEVERS
-    from nerfpipe import mlp, train as trainer
-    from nerfpipe.render import batching, occupancy
-    from nerfpipe.runtime import make_adam
+    """bench.levers' code toggles, in this revision only (the code before them had none; imported here so that
+    an old checkout never imports bench.levers)."""
+    from bench.levers import LEVERS, set_code_toggles
     pad, inplace, density_only, fraction, every_mult, batch_mult, threads, compiled, fused = LEVERS[name]
     if (fraction, every_mult, batch_mult, threads, compiled) != (1.0, 1, 1, None, False):
         raise SystemExit(f"--lever {name!r}: only the code toggles (pad, ReLU, density-only, fused Adam) apply here")
-    batching.ENABLED, mlp.INPLACE_RELU, occupancy.DENSITY_ONLY = pad, inplace, density_only
-    trainer.make_adam = make_adam if fused else (lambda parameters, lr: torch.optim.Adam(parameters, lr=lr))
+    set_code_toggles(pad, inplace, density_only, fused)
 
 
 def main() -> None:

@@ -57,14 +57,19 @@ LEVERS = {
 }
 
 
+def set_code_toggles(pad: bool, inplace: bool, density_only: bool, fused: bool) -> None:
+    """The levers that are switches in the code (the rest change the run's config)."""
+    batching.ENABLED, mlp.INPLACE_RELU, occupancy.DENSITY_ONLY = pad, inplace, density_only
+    trainer.make_adam = make_adam if fused else (lambda parameters, lr: torch.optim.Adam(parameters, lr=lr))
+
+
 def run(params, name: str, lever: str, steps: int, batch_rays: int | None = None) -> dict:
     pad, inplace, density_only, fraction, every_mult, batch_mult, threads, compiled, fused = LEVERS[lever]
     configure_runtime(threads)
     compile_error = None
     if compiled:                        # every MLP's forward through inductor; state_dict keys stay the same
         mlp.MLP.forward = torch.compile(ORIGINAL_FORWARD)
-    batching.ENABLED, mlp.INPLACE_RELU, occupancy.DENSITY_ONLY = pad, inplace, density_only
-    trainer.make_adam = make_adam if fused else (lambda parameters, lr: torch.optim.Adam(parameters, lr=lr))
+    set_code_toggles(pad, inplace, density_only, fused)
     member, scene = setup(params, name)
     field = dataclasses.replace(member.field, grid_update_fraction=fraction)
     rays = batch_rays or member.train.batch_rays
