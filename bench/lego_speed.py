@@ -26,6 +26,7 @@ from nerfpipe.evaluate import evaluate_run
 from nerfpipe.runtime import configure_runtime, pick_device
 from nerfpipe.train import train_nerf
 
+# bench.time_to_psnr has SHARED and spread() too; not imported, since an old checkout may lack them
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", Path(__file__).resolve().parents[2] / "shared"))
 LEGO = SHARED / "datasets/nerf_synthetic/lego"
 
