@@ -35,7 +35,7 @@ bench: setup
 
 # a named sweep of sweeps.yaml as queued DVC experiments; its table lands in reports/tables/sweep_$(NAME).csv
 sweep: setup
-	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m nerfpipe.sweeps $(NAME) --jobs $(JOBS)
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m nerfpipe.pipeline.sweeps $(NAME) --jobs $(JOBS)
 
 # The report's architecture and schedule as one DVC experiment (README "The report's scale"; a GPU job): its 8x256
 # NeRF (skip at layer 5) with 64 coarse + 128 fine samples through a separate fine network, D-NeRF's 8x256

@@ -1,7 +1,9 @@
 # nerfpipe: the report as a DAG of cached stages. Every stage depends on its script, on every nerfpipe file that
 # script imports (directly or not: tests/test_dvc_deps.py keeps this true) and on exactly the params it reads.
 # Training stages write only cached outputs (the run folder and its logs), so DVC's run-cache can restore them;
-# their resume checkpoints live in the ignored checkpoints/ folder (nerfpipe/checkpoints.py says why).
+# their resume checkpoints live in the ignored checkpoints/ folder (nerfpipe/training/checkpoints.py says why).
+# Code deps are folders where a stage imports every module of a layer, single files elsewhere; after editing
+# imports, `python -m tests.dvc_checks --write-deps` rewrites them (the deps test says when).
 # Metrics (metrics/), tables (reports/tables/) and figures (reports/figures/) are git-tracked (cache: false).
 
 stages:
@@ -11,6 +13,7 @@ stages:
     params:
       - data
       - ablate2d
+      - nerf
       - train_static
       - eval_static
       - pretrain
@@ -24,18 +27,21 @@ stages:
     deps:
       - stages/check_params.py
       - nerfpipe/__init__.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
-      - nerfpipe/config/finetune.py
-      - nerfpipe/config/fit2d.py
-      - nerfpipe/config/nerf.py
-      - nerfpipe/config/pipeline.py
-      - nerfpipe/config/report.py
-      - nerfpipe/config/scenes.py
-      - nerfpipe/errors.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
+      - nerfpipe/config
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/profiling.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf/cameras.py
+      - nerfpipe/nerf/checks.py
+      - nerfpipe/nerf/encoding.py
+      - nerfpipe/nerf/fields
+      - nerfpipe/nerf/mlp.py
+      - nerfpipe/nerf/pixel_samplers.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
     outs:
       - data/params.ok
 
@@ -48,15 +54,15 @@ stages:
     deps:
       - stages/prepare_image.py
       - nerfpipe/__init__.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/fit2d.py
-      - nerfpipe/errors.py
-      - nerfpipe/images.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/utils.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/image/io.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
       - data/params.ok
     outs:
       - data/image
@@ -72,23 +78,24 @@ stages:
     deps:
       - stages/ablate2d.py
       - nerfpipe/__init__.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/fit2d.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/fit2d.py
-      - nerfpipe/images.py
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/utils.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/hashing.py
+      - nerfpipe/core/measure.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/fit2d/fit.py
+      - nerfpipe/image
+      - nerfpipe/nerf/checks.py
+      - nerfpipe/nerf/encoding.py
+      - nerfpipe/nerf/mlp.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/training/checkpoints.py
+      - nerfpipe/training/logs.py
+      - nerfpipe/training/state.py
       - data/image
       - data/params.ok
     outs:
@@ -103,19 +110,21 @@ stages:
     deps:
       - stages/table2d.py
       - nerfpipe/__init__.py
-      - nerfpipe/ablation.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/fit2d.py
-      - nerfpipe/errors.py
-      - nerfpipe/figures.py
-      - nerfpipe/images.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tables.py
-      - nerfpipe/tracking.py
-      - nerfpipe/utils.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/evaluation/tables.py
+      - nerfpipe/fit2d/table.py
+      - nerfpipe/image/io.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/reporting/figures.py
+      - nerfpipe/reporting/fit2d.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/training/logs.py
       - data/image
       - runs/ablate2d
       - data/params.ok
@@ -132,63 +141,31 @@ stages:
           cache: false
 
   # ------------------------------------------------------------------ embedded scenes (procedural or real data)
-  make_static_scene:
-    cmd: python -m stages.make_static_scene
-    params:
-      - data.static
-    deps:
-      - stages/make_static_scene.py
-      - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
-      - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/errors.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/scenes/__init__.py
-      - nerfpipe/scenes/make.py
-      - nerfpipe/scenes/primitives.py
-      - nerfpipe/scenes/scene.py
-      - nerfpipe/scenes/textures.py
-      - nerfpipe/scenes/writer.py
-      - nerfpipe/utils.py
-      - data/params.ok
-    outs:
-      - data/scenes/static
-
-  make_dynamic_scene:
-    cmd: python -m stages.make_dynamic_scene
-    params:
-      - data.dynamic
-    deps:
-      - stages/make_dynamic_scene.py
-      - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
-      - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/errors.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/scenes/__init__.py
-      - nerfpipe/scenes/make.py
-      - nerfpipe/scenes/primitives.py
-      - nerfpipe/scenes/scene.py
-      - nerfpipe/scenes/textures.py
-      - nerfpipe/scenes/writer.py
-      - nerfpipe/utils.py
-      - data/params.ok
-    outs:
-      - data/scenes/dynamic
+  make_scene:
+    foreach: [static, dynamic]
+    do:
+      cmd: python -m stages.make_scene --group ${item}
+      params:
+        - data.${item}
+      deps:
+        - stages/make_scene.py
+        - nerfpipe/__init__.py
+        - nerfpipe/config/scenes.py
+        - nerfpipe/core/env.py
+        - nerfpipe/core/errors.py
+        - nerfpipe/core/files.py
+        - nerfpipe/core/measure.py
+        - nerfpipe/core/params.py
+        - nerfpipe/core/runtime.py
+        - nerfpipe/data/loader.py
+        - nerfpipe/nerf/cameras.py
+        - nerfpipe/nerf/checks.py
+        - nerfpipe/pipeline/cli.py
+        - nerfpipe/pipeline/paths.py
+        - nerfpipe/scenes
+        - data/params.ok
+      outs:
+        - data/scenes/${item}
 
   scenes_figure:
     cmd: python -m stages.scenes_figure
@@ -198,17 +175,15 @@ stages:
     deps:
       - stages/scenes_figure.py
       - nerfpipe/__init__.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/runtime.py
       - nerfpipe/data/loader.py
-      - nerfpipe/errors.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/scenes/__init__.py
-      - nerfpipe/scenes/figure.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/reporting/scenes.py
       - data/scenes/static
       - data/scenes/dynamic
       - data/params.ok
@@ -226,6 +201,8 @@ stages:
       - capacity.seed
       - capacity.static.member
       - capacity.static.candidates.${item.candidate}
+      - nerf.train
+      - nerf.field
       - train_static.train
       - train_static.defaults
       - train_static.variants.${capacity.static.member}
@@ -234,35 +211,21 @@ stages:
     deps:
       - stages/capacity.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/evaluate.py
-      - nerfpipe/fields
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/evaluation/capacity.py
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/capacity.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/members.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/reporting/capacity.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/training
       - data/scenes/static
       - data/params.ok
     metrics:
@@ -278,6 +241,8 @@ stages:
       - capacity.seed
       - capacity.dynamic.member
       - capacity.dynamic.candidates.${item.candidate}
+      - nerf.train
+      - nerf.field
       - pretrain.train
       - pretrain.defaults
       - pretrain.models.${capacity.dynamic.member}
@@ -286,35 +251,21 @@ stages:
     deps:
       - stages/capacity.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/evaluate.py
-      - nerfpipe/fields
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/evaluation/capacity.py
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/capacity.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/members.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/reporting/capacity.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/training
       - data/scenes/dynamic
       - data/params.ok
     metrics:
@@ -334,30 +285,21 @@ stages:
     deps:
       - stages/capacity_choice.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/capacity_figures.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/fields
-      - nerfpipe/figures.py
-      - nerfpipe/images.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/profiling.py
-      - nerfpipe/render
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/utils.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/evaluation/capacity.py
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/capacity.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/members.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/reporting/capacity.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/training
       - metrics/capacity
       - data/params.ok
     outs:
@@ -376,44 +318,28 @@ stages:
     matrix:
       variant: ${train_static.variants}
       seed: ${train_static.seeds}
-    cmd: python -m stages.train_static --variant ${item.variant} --seed ${item.seed}
+    cmd: python -m stages.train --group static --member ${item.variant} --seed ${item.seed}
     params:
+      - nerf.train
+      - nerf.field
       - train_static.train
       - train_static.defaults
       - train_static.variants.${item.variant}
       - data.static.resolution
       - data.static.white_background
     deps:
-      - stages/train_static.py
+      - stages/train.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/fields
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/members.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/training
       - data/scenes/static
       - runs/capacity/members/train_static/${item.variant}.json
       - data/params.ok
@@ -422,7 +348,7 @@ stages:
       - logs/train_static/${item.variant}-${item.seed}
 
   eval_static:
-    cmd: python -m stages.eval_static
+    cmd: python -m stages.evaluate --group static
     params:
       - train_static.variants
       - train_static.seeds
@@ -431,36 +357,30 @@ stages:
       - data.static.white_background
       - data.static.test_split
     deps:
-      - stages/eval_static.py
+      - stages/evaluate.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
+      - nerfpipe/config/finetune.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/evaluate.py
-      - nerfpipe/fields
-      - nerfpipe/figures.py
-      - nerfpipe/group_eval.py
-      - nerfpipe/images.py
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/profiling.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tables.py
-      - nerfpipe/tracking.py
-      - nerfpipe/utils.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/measure.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/profiling.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/data
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/evaluation/tables.py
+      - nerfpipe/image
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/evaluate.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/reporting/figures.py
+      - nerfpipe/reporting/finetune.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/training/logs.py
       - data/scenes/static
       - runs/train_static
       - logs/train_static
@@ -482,44 +402,28 @@ stages:
     matrix:
       model: ${pretrain.models}
       seed: ${pretrain.seeds}
-    cmd: python -m stages.pretrain --model ${item.model} --seed ${item.seed}
+    cmd: python -m stages.train --group dynamic --member ${item.model} --seed ${item.seed}
     params:
+      - nerf.train
+      - nerf.field
       - pretrain.train
       - pretrain.defaults
       - pretrain.models.${item.model}
       - data.dynamic.resolution
       - data.dynamic.white_background
     deps:
-      - stages/pretrain.py
+      - stages/train.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/fields
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/members.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/training
       - data/scenes/dynamic
       - runs/capacity/members/pretrain/${item.model}.json
       - data/params.ok
@@ -528,7 +432,7 @@ stages:
       - logs/pretrain/${item.model}-${item.seed}
 
   eval_pretrain:
-    cmd: python -m stages.eval_pretrain
+    cmd: python -m stages.evaluate --group dynamic
     params:
       - pretrain.models
       - pretrain.seeds
@@ -537,36 +441,30 @@ stages:
       - data.dynamic.white_background
       - data.dynamic.test_split
     deps:
-      - stages/eval_pretrain.py
+      - stages/evaluate.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
+      - nerfpipe/config/finetune.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/evaluate.py
-      - nerfpipe/fields
-      - nerfpipe/figures.py
-      - nerfpipe/group_eval.py
-      - nerfpipe/images.py
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/profiling.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tables.py
-      - nerfpipe/tracking.py
-      - nerfpipe/utils.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/measure.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/profiling.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/data
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/evaluation/tables.py
+      - nerfpipe/image
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/evaluate.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/reporting/figures.py
+      - nerfpipe/reporting/finetune.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/training/logs.py
       - data/scenes/dynamic
       - runs/pretrain
       - logs/pretrain
@@ -595,33 +493,25 @@ stages:
       deps:
         - stages/weightmap_mse.py
         - nerfpipe/__init__.py
-        - nerfpipe/cameras.py
-        - nerfpipe/checks.py
-        - nerfpipe/cli.py
-        - nerfpipe/config/__init__.py
-        - nerfpipe/config/core.py
         - nerfpipe/config/finetune.py
         - nerfpipe/config/nerf.py
         - nerfpipe/config/scenes.py
-        - nerfpipe/data/__init__.py
-        - nerfpipe/data/from_config.py
-        - nerfpipe/data/loader.py
-        - nerfpipe/encoding.py
-        - nerfpipe/errors.py
-        - nerfpipe/fields
-        - nerfpipe/figures.py
-        - nerfpipe/images.py
-        - nerfpipe/mlp.py
-        - nerfpipe/model.py
-        - nerfpipe/profiling.py
-        - nerfpipe/render
-        - nerfpipe/runs.py
-        - nerfpipe/runtime.py
-        - nerfpipe/runtime_env.py
-        - nerfpipe/tracking.py
-        - nerfpipe/utils.py
-        - nerfpipe/weightmap_figures.py
-        - nerfpipe/weightmaps.py
+        - nerfpipe/core/env.py
+        - nerfpipe/core/errors.py
+        - nerfpipe/core/files.py
+        - nerfpipe/core/measure.py
+        - nerfpipe/core/params.py
+        - nerfpipe/core/profiling.py
+        - nerfpipe/core/runtime.py
+        - nerfpipe/data
+        - nerfpipe/guided/weightmaps.py
+        - nerfpipe/image/metrics.py
+        - nerfpipe/nerf
+        - nerfpipe/pipeline/cli.py
+        - nerfpipe/pipeline/paths.py
+        - nerfpipe/pipeline/weightmaps.py
+        - nerfpipe/reporting/style.py
+        - nerfpipe/reporting/weightmaps.py
         - data/scenes/dynamic
         - runs/pretrain/${weightmaps.mse.model}-${item}
         - data/params.ok
@@ -642,33 +532,25 @@ stages:
       deps:
         - stages/weightmap_delta.py
         - nerfpipe/__init__.py
-        - nerfpipe/cameras.py
-        - nerfpipe/checks.py
-        - nerfpipe/cli.py
-        - nerfpipe/config/__init__.py
-        - nerfpipe/config/core.py
         - nerfpipe/config/finetune.py
         - nerfpipe/config/nerf.py
         - nerfpipe/config/scenes.py
-        - nerfpipe/data/__init__.py
-        - nerfpipe/data/from_config.py
-        - nerfpipe/data/loader.py
-        - nerfpipe/encoding.py
-        - nerfpipe/errors.py
-        - nerfpipe/fields
-        - nerfpipe/figures.py
-        - nerfpipe/images.py
-        - nerfpipe/mlp.py
-        - nerfpipe/model.py
-        - nerfpipe/profiling.py
-        - nerfpipe/render
-        - nerfpipe/runs.py
-        - nerfpipe/runtime.py
-        - nerfpipe/runtime_env.py
-        - nerfpipe/tracking.py
-        - nerfpipe/utils.py
-        - nerfpipe/weightmap_figures.py
-        - nerfpipe/weightmaps.py
+        - nerfpipe/core/env.py
+        - nerfpipe/core/errors.py
+        - nerfpipe/core/files.py
+        - nerfpipe/core/measure.py
+        - nerfpipe/core/params.py
+        - nerfpipe/core/profiling.py
+        - nerfpipe/core/runtime.py
+        - nerfpipe/data
+        - nerfpipe/guided/weightmaps.py
+        - nerfpipe/image/metrics.py
+        - nerfpipe/nerf
+        - nerfpipe/pipeline/cli.py
+        - nerfpipe/pipeline/paths.py
+        - nerfpipe/pipeline/weightmaps.py
+        - nerfpipe/reporting/style.py
+        - nerfpipe/reporting/weightmaps.py
         - data/scenes/dynamic
         - runs/pretrain/${weightmaps.delta.model}-${item}
         - data/params.ok
@@ -697,39 +579,19 @@ stages:
     deps:
       - stages/finetune.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/finetune.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/evaluate.py
-      - nerfpipe/fields
-      - nerfpipe/finetune.py
-      - nerfpipe/images.py
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
-      - nerfpipe/weightmaps.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/guided
+      - nerfpipe/image
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/finetune.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/training
       - data/scenes/dynamic
       - runs/pretrain/${item.model}-${item.seed}
       - data/params.ok
@@ -762,39 +624,19 @@ stages:
     deps:
       - stages/finetune.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/finetune.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/evaluate.py
-      - nerfpipe/fields
-      - nerfpipe/finetune.py
-      - nerfpipe/images.py
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
-      - nerfpipe/weightmaps.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/guided
+      - nerfpipe/image
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/finetune.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/training
       - data/scenes/dynamic
       - runs/pretrain/${item.model}-${item.seed}
       - runs/weightmaps/mse-${item.seed}
@@ -824,39 +666,19 @@ stages:
     deps:
       - stages/finetune.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/finetune.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/evaluate.py
-      - nerfpipe/fields
-      - nerfpipe/finetune.py
-      - nerfpipe/images.py
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
-      - nerfpipe/weightmaps.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/guided
+      - nerfpipe/image
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/finetune.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/training
       - data/scenes/dynamic
       - runs/pretrain/${item.model}-${item.seed}
       - runs/weightmaps/delta-${item.seed}
@@ -884,34 +706,28 @@ stages:
     deps:
       - stages/eval_finetune.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/finetune.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/evaluate.py
-      - nerfpipe/fields
-      - nerfpipe/figures.py
-      - nerfpipe/finetune_figures.py
-      - nerfpipe/finetune_table.py
-      - nerfpipe/images.py
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/profiling.py
-      - nerfpipe/render
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/utils.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/measure.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/profiling.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/data
+      - nerfpipe/evaluation/scoring.py
+      - nerfpipe/evaluation/tables.py
+      - nerfpipe/image
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/evaluate.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/reporting/figures.py
+      - nerfpipe/reporting/finetune.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/training/logs.py
       - data/scenes/dynamic
       - metrics/finetune
       - runs/finetune
@@ -939,6 +755,8 @@ stages:
       - stability.seed
       - stability.collapse_opacity
       - stability.stall_db
+      - nerf.train
+      - nerf.field
       - train_static.train
       - train_static.defaults
       - train_static.variants.${item.member}
@@ -947,34 +765,17 @@ stages:
     deps:
       - stages/stability.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/fields
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/evaluation/stability.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/pipeline/stability.py
+      - nerfpipe/training
       - data/scenes/static
       - data/params.ok
     metrics:
@@ -991,6 +792,8 @@ stages:
       - stability.seed
       - stability.collapse_opacity
       - stability.stall_db
+      - nerf.train
+      - nerf.field
       - pretrain.train
       - pretrain.defaults
       - pretrain.models.${item.member}
@@ -999,34 +802,17 @@ stages:
     deps:
       - stages/stability.py
       - nerfpipe/__init__.py
-      - nerfpipe/cameras.py
-      - nerfpipe/capacity.py
-      - nerfpipe/checkpoints.py
-      - nerfpipe/checks.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/nerf.py
       - nerfpipe/config/scenes.py
-      - nerfpipe/data/__init__.py
-      - nerfpipe/data/from_config.py
-      - nerfpipe/data/loader.py
-      - nerfpipe/encoding.py
-      - nerfpipe/errors.py
-      - nerfpipe/fields
-      - nerfpipe/metrics.py
-      - nerfpipe/mlp.py
-      - nerfpipe/model.py
-      - nerfpipe/pixel_sampler.py
-      - nerfpipe/profiling.py
-      - nerfpipe/provenance.py
-      - nerfpipe/render
-      - nerfpipe/runs.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/train.py
-      - nerfpipe/utils.py
+      - nerfpipe/core
+      - nerfpipe/data
+      - nerfpipe/evaluation/stability.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/pipeline/stability.py
+      - nerfpipe/training
       - data/scenes/dynamic
       - data/params.ok
     metrics:
@@ -1041,22 +827,22 @@ stages:
     deps:
       - stages/report.py
       - nerfpipe/__init__.py
-      - nerfpipe/cli.py
-      - nerfpipe/config/__init__.py
-      - nerfpipe/config/core.py
       - nerfpipe/config/report.py
-      - nerfpipe/errors.py
-      - nerfpipe/figures.py
-      - nerfpipe/images.py
-      - nerfpipe/metrics.py
-      - nerfpipe/overview.py
-      - nerfpipe/reference.py
-      - nerfpipe/report.py
-      - nerfpipe/runtime.py
-      - nerfpipe/runtime_env.py
-      - nerfpipe/tracking.py
-      - nerfpipe/utils.py
-      - nerfpipe/verdicts.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/evaluation/reference.py
+      - nerfpipe/evaluation/verdicts.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/pipeline/report.py
+      - nerfpipe/reporting/overview.py
+      - nerfpipe/reporting/report.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/training/logs.py
       - reports/tables
       - metrics/ablate2d
       - metrics/static

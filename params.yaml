@@ -47,25 +47,20 @@ ablate2d:
     f5:   {layers: 4, width: 1024, freqs: 5, pe: true}
     nope: {layers: 4, width: 1024, freqs: 10, pe: false}
 
-train_static:
-  seeds: [0, 1]
-  train:                    # shared by the variants
-    steps: 400
+nerf:                       # shared by both NeRF training groups (train_static, pretrain, and the stages that train
+                            # their members: capacity, stability); a group's own `train` / `defaults` keys win
+  train:
     batch_rays: 512
     lr: 4.0e-3              # with occupancy sampling on lego (100 px, 600 steps): 1e-3 19.35, 2e-3 20.45, 4e-3 21.10 dB test
     lr_final: 4.0e-4
     precision: auto         # auto | fp32 | bf16 (autocast for the field MLPs; encodings and compositing stay fp32)
     log_every: 25
-    eval_every: 100
     eval_views: 2
-    checkpoint_every: 100
     chunk: 8192
-    one_time_per_batch: false
+    one_time_per_batch: false   # true: every batch from one frame, as the official D-NeRF code does (dynamic only)
     grid_update_every: 32   # occupancy: re-estimate the grid every 32 steps (16k rays between updates)
-  defaults:                 # every variant starts from these; a variant's own keys win. The report's exact 5D NeRF:
-                            # depth 8, width 256, skips [4], point_sampler hierarchical, n_coarse 64, n_fine 128,
-                            # fine_network true (README)
-    field: nerf5d
+  field:                    # every member starts from these. The report's exact 5D NeRF: depth 8, width 256, skips [4],
+                            # point_sampler hierarchical, n_coarse 64, n_fine 128, fine_network true (README)
     depth: 4
     width: 128
     skips: []               # the input joins the output of these layers (NeRF: [4] in its 8-layer trunk)
@@ -80,8 +75,18 @@ train_static:
     grid_resolution: 64
     grid_threshold: 0.01
     grid_decay: 0.8
-    grid_update_fraction: 0.25  # re-estimate 1/4 of the cells + the occupied ones per update (static: 16 % faster, -0.06 dB)
+    grid_update_fraction: 1.0   # share of cells re-estimated per update (the static group: 1/4)
     lr_scale: 1.0           # this member's learning rate: train.lr (and lr_final) times this
+
+train_static:
+  seeds: [0, 1]
+  train:                    # over nerf.train
+    steps: 400
+    eval_every: 100
+    checkpoint_every: 100
+  defaults:                 # over nerf.field; a variant's own keys win
+    field: nerf5d
+    grid_update_fraction: 0.25  # re-estimate 1/4 of the cells + the occupied ones per update (static: 16 % faster, -0.06 dB)
   variants:
     nerf5d:      {field: nerf5d}
     nerf3d:      {field: nerf3d}
@@ -106,36 +111,12 @@ eval_static:
 
 pretrain:
   seeds: [0, 1]
-  train:                    # shared by T-NeRF and D-NeRF (the report pretrained both "to 50k" steps)
+  train:                    # over nerf.train (the report pretrained both "to 50k" steps)
     steps: 800
-    batch_rays: 512
-    lr: 4.0e-3
-    lr_final: 4.0e-4
-    precision: auto
-    log_every: 25
     eval_every: 200
-    eval_views: 2
     checkpoint_every: 200
-    chunk: 8192
-    one_time_per_batch: false   # true: every batch from one frame, as the official D-NeRF code does
-    grid_update_every: 32
-  defaults:                 # the occupancy grid is estimated at random times, so it covers the whole motion
-    depth: 4
-    width: 128
-    skips: []
-    xyz_freqs: 10
-    dir_freqs: 4
-    point_sampler: occupancy
-    n_coarse: 96
-    n_fine: 0
-    fine_network: false
-    stratified: linspace
-    scene_bound: 1.5
-    grid_resolution: 64
-    grid_threshold: 0.01
-    grid_decay: 0.8
-    grid_update_fraction: 1.0   # every cell every update: 1/4 cost 0.3-0.4 dB on the moving scene (bench/levers.py)
-    lr_scale: 1.0           # this member's learning rate: train.lr (and lr_final) times this
+  defaults: {}              # over nerf.field. The grid is estimated at random times, so it covers the whole motion, and
+                            # every cell every update (1/4 cost 0.3-0.4 dB on the moving scene, bench/levers.py)
   models:
     tnerf: {field: tnerf, time_freqs: 6}
     dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0,

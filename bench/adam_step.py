@@ -11,10 +11,10 @@ import time
 
 import torch
 
-from nerfpipe.fields.nerf import NeRFField
-from nerfpipe.fields.planes import TriPlaneField
-from nerfpipe.mlp import count_parameters
-from nerfpipe.runtime import configure_runtime
+from nerfpipe.core.runtime import configure_runtime
+from nerfpipe.nerf.fields.nerf import NeRFField
+from nerfpipe.nerf.fields.planes import TriPlaneField
+from nerfpipe.nerf.mlp import count_parameters
 
 VARIANTS = {"loop (default)": {}, "foreach": {"foreach": True}, "fused": {"fused": True}}
 

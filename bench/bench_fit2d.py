@@ -10,8 +10,8 @@ import time
 import torch
 
 from nerfpipe.config.fit2d import Fit2DModelConfig
-from nerfpipe.fit2d import ImageField
-from nerfpipe.runtime import autocast, pick_device
+from nerfpipe.core.runtime import autocast, pick_device
+from nerfpipe.fit2d.fit import ImageField
 
 
 def linear_macs(model: torch.nn.Module) -> int:

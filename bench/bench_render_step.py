@@ -16,10 +16,9 @@ import time
 
 import torch
 
-from nerfpipe.fields import make_field
-from nerfpipe.render import OccupancyGrid, grid_density_fn, render_rays
-from nerfpipe.runtime import autocast
-from nerfpipe.runtime import pick_device
+from nerfpipe.core.runtime import autocast, pick_device
+from nerfpipe.nerf.fields import make_field
+from nerfpipe.nerf.render import OccupancyGrid, grid_density_fn, render_rays
 
 SIZES = {  # name: (depth, width, rays, n_coarse, n_fine, separate fine network)
     "occupancy": (4, 128, 1024, 96, 0, False),  # params.yaml's CPU default: occupancy-grid sampling

@@ -20,13 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from nerfpipe.config import load_params
-from nerfpipe.config.core import build
-from nerfpipe.config.nerf import DYNAMIC_FIELDS, FieldConfig, member_run
+from nerfpipe.config.nerf import FieldConfig, member_run
+from nerfpipe.core.params import build, load_params
+from nerfpipe.core.runtime import pick_device
 from nerfpipe.data.from_config import load_split
-from nerfpipe.evaluate import evaluate_run
-from nerfpipe.runtime import pick_device
-from nerfpipe.train import train_nerf
+from nerfpipe.evaluation.scoring import evaluate_run
+from nerfpipe.training.trainer import train_nerf
 
 from .time_to_psnr import yaml_value
 
@@ -49,7 +48,7 @@ def main() -> None:
             raise SystemExit(f"--values: required for --knob {args.knob} (the default 10 6 4 2 is for time_freqs)")
         args.values = [10, 6, 4, 2]
     params = load_params(REPO / "params.yaml")
-    member = member_run(params, "pretrain", "models", args.model, "data.dynamic", DYNAMIC_FIELDS)
+    member = member_run(params, "dynamic", args.model)
     if member.field is None or member.field.field != "dnerf":
         raise SystemExit(f"pretrain.models.{args.model}: not a D-NeRF member (field: dnerf)")
     knobs = [f.name for f in dataclasses.fields(member.field) if f.name != "field"]

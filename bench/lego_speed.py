@@ -19,12 +19,12 @@ import os
 import tempfile
 from pathlib import Path
 
-from nerfpipe.config import load_params
-from nerfpipe.config.nerf import STATIC_FIELDS, member_run
-from nerfpipe.data import load_scene
-from nerfpipe.evaluate import evaluate_run
-from nerfpipe.runtime import configure_runtime, pick_device
-from nerfpipe.train import train_nerf
+from nerfpipe.config.nerf import member_run
+from nerfpipe.core.params import load_params
+from nerfpipe.core.runtime import configure_runtime, pick_device
+from nerfpipe.data.loader import load_scene
+from nerfpipe.evaluation.scoring import evaluate_run
+from nerfpipe.training.trainer import train_nerf
 
 # bench.time_to_psnr has SHARED and spread() too; not imported, since an old checkout may lack them
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", Path(__file__).resolve().parents[2] / "shared"))
@@ -77,8 +77,7 @@ def main() -> None:
     configure_runtime()
     if args.lever:
         apply_lever(args.lever)
-    member = member_run(load_params("params.yaml"), "train_static", "variants", "nerf5d", "data.static",
-                        STATIC_FIELDS)
+    member = member_run(load_params("params.yaml"), "static", "nerf5d")
     load = dict(resolution=400, white_background=True, require_time=False, load_masks=False)
     train = load_scene(LEGO, "train", **load)
     val = load_scene(LEGO, "val", max_frames=1, **load)

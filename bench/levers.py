@@ -29,14 +29,14 @@ import torch
 
 from bench.profile_step import setup
 from bench.time_to_psnr import StepClock
-from nerfpipe.config import load_params
+from nerfpipe.core.params import load_params
+from nerfpipe.core.runtime import configure_runtime, make_adam, pick_device
 from nerfpipe.data.from_config import load_split
-from nerfpipe.evaluate import evaluate_run
-from nerfpipe import mlp
-from nerfpipe.render import batching, occupancy
-from nerfpipe import train as trainer
-from nerfpipe.runtime import configure_runtime, make_adam, pick_device
-from nerfpipe.train import train_nerf
+from nerfpipe.evaluation.scoring import evaluate_run
+from nerfpipe.nerf import mlp
+from nerfpipe.nerf.render import batching, occupancy
+from nerfpipe.training import trainer
+from nerfpipe.training.trainer import train_nerf
 
 ORIGINAL_FORWARD = mlp.MLP.forward
 

@@ -14,8 +14,8 @@ import numpy as np
 from scipy.ndimage import gaussian_filter
 from skimage import data, transform
 
-from nerfpipe.metrics import PERCEPTUAL_FUNCTIONS, psnr, ssim
-from nerfpipe.runtime import configure_runtime
+from nerfpipe.core.runtime import configure_runtime
+from nerfpipe.image.metrics import PERCEPTUAL_FUNCTIONS, psnr, ssim
 
 METRICS = {"psnr": psnr, "ssim": ssim, **PERCEPTUAL_FUNCTIONS}
 

@@ -35,7 +35,7 @@ def family(stage: str) -> str:
 
 def machine_record(cpuinfo: str | Path = "/proc/cpuinfo") -> dict:
     """What a stage's time depends on: the CPU model, its matmul-relevant flags and what ``precision: auto`` picks."""
-    from nerfpipe.runtime import FAST_BF16_CPU_FLAGS, cpu_flags, pick_device, resolve_precision   # torch: after the run
+    from nerfpipe.core.runtime import FAST_BF16_CPU_FLAGS, cpu_flags, pick_device, resolve_precision
     model = ""
     try:
         model = next((line.split(":", 1)[1].strip() for line in Path(cpuinfo).read_text().splitlines()

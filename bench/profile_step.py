@@ -22,20 +22,20 @@ from pathlib import Path
 import torch
 import yaml
 
-from nerfpipe import profiling
-from nerfpipe.config import load_params
-from nerfpipe.config.nerf import DYNAMIC_FIELDS, STATIC_FIELDS, member_run
+from nerfpipe.config.nerf import member_run
+from nerfpipe.core import profiling
+from nerfpipe.core.params import load_params
+from nerfpipe.core.runtime import configure_runtime, pick_device
 from nerfpipe.data.from_config import load_split
-from nerfpipe.runtime import configure_runtime, pick_device
-from nerfpipe.train import train_nerf
+from nerfpipe.training.trainer import train_nerf
 
 PHASES = ("grid_update", "pixel_batch", "occupancy_samples", "encode", "mlp", "composite", "backward", "optimizer")
 
 
 def setup(params: dict, name: str):
     if name in params["train_static"]["variants"]:
-        return member_run(params, "train_static", "variants", name, "data.static", STATIC_FIELDS), "data/scenes/static"
-    return member_run(params, "pretrain", "models", name, "data.dynamic", DYNAMIC_FIELDS), "data/scenes/dynamic"
+        return member_run(params, "static", name), "data/scenes/static"
+    return member_run(params, "dynamic", name), "data/scenes/dynamic"
 
 
 def profile_model(params: dict, name: str, warmup: int, steps: int, overrides: dict) -> dict:

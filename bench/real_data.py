@@ -21,7 +21,7 @@ from pathlib import Path
 
 import yaml
 
-from nerfpipe.workspace import copy_workspace
+from nerfpipe.pipeline.workspace import copy_workspace
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"

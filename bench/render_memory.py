@@ -13,18 +13,18 @@ import sys
 
 import torch
 
-from nerfpipe.config import load_params
-from nerfpipe.config.nerf import STATIC_FIELDS, member_run
+from nerfpipe.config.nerf import member_run
+from nerfpipe.core.measure import peak_rss_mb
+from nerfpipe.core.params import load_params
 from nerfpipe.data.from_config import load_split
-from nerfpipe.model import build_model, render_views
-from nerfpipe.render import batching
-from nerfpipe.utils import peak_rss_mb
+from nerfpipe.nerf.model import build_model, render_views
+from nerfpipe.nerf.render import batching
 
 
 def measure(bounded: bool, views: int) -> None:
     if not bounded:
         batching.MAX_QUERY_ROWS = 1 << 40
-    run = member_run(load_params(), "train_static", "variants", "nerf5d_nope", "data.static", STATIC_FIELDS)
+    run = member_run(load_params(), "static", "nerf5d_nope")
     val = load_split(run.data, "data/scenes/static", "val", dynamic=False, max_frames=views)
     torch.manual_seed(0)
     model = build_model(run.field, torch.device("cpu"))

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from nerfpipe.config import load_params, load_section, member_names
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
-from nerfpipe.fit2d import fit_image
-from nerfpipe.images import load_source_image
-from nerfpipe.reference import TABLE1
-from nerfpipe.runtime import configure_runtime, pick_device
+from nerfpipe.core.params import load_params, load_section, member_names
+from nerfpipe.core.runtime import configure_runtime, pick_device
+from nerfpipe.evaluation.reference import TABLE1
+from nerfpipe.fit2d.fit import fit_image
+from nerfpipe.image.io import load_source_image
 
 # name: (image, size, batch_size or 0 for the whole image per step, lr, lr_final). "default" is params.yaml's
 # (data.image_size 40, ablate2d.train batch 256, lr 1e-3 -> 1e-4, 40 epochs); the others change one or two of those.

@@ -14,13 +14,13 @@ import json
 import tempfile
 from pathlib import Path
 
-from nerfpipe.config import load_params, load_section, member_names
-from nerfpipe.config.nerf import DYNAMIC_FIELDS, member_run
+from nerfpipe.config.nerf import member_run
 from nerfpipe.config.scenes import EVAL_LOAD_KEYS, SceneLoadConfig
+from nerfpipe.core.params import load_params, load_section, member_names
+from nerfpipe.core.runtime import pick_device
 from nerfpipe.data.from_config import load_split
-from nerfpipe.evaluate import evaluate_run
-from nerfpipe.train import train_nerf
-from nerfpipe.runtime import pick_device
+from nerfpipe.evaluation.scoring import evaluate_run
+from nerfpipe.training.trainer import train_nerf
 
 
 def main() -> None:
@@ -40,7 +40,7 @@ def main() -> None:
     unknown = [m for m in models if m not in names]
     if unknown:
         raise SystemExit(f"--models {unknown}: not in pretrain.models ({', '.join(names)})")
-    runs = {m: member_run(params, "pretrain", "models", m, "data.dynamic", DYNAMIC_FIELDS) for m in models}
+    runs = {m: member_run(params, "dynamic", m) for m in models}
     if any(r.field is None for r in runs.values()):
         raise SystemExit("a `model: auto` member: name its field to compare batching")
     train_cfg0 = next(iter(runs.values())).train

@@ -33,15 +33,14 @@ import numpy as np
 import yaml
 
 from bench.pipeline_time import machine_record
-from nerfpipe import metrics
-from nerfpipe.config import load_params
-from nerfpipe.config.nerf import NeRFTrainConfig, member_run
-from nerfpipe.config.nerf import TRAINING_GROUPS
-from nerfpipe.data import load_scene
-from nerfpipe.evaluate import evaluate_run
-from nerfpipe.model import render_views
-from nerfpipe.runtime import pick_device
-from nerfpipe.train import StepContext, train_nerf
+from nerfpipe.config.nerf import TRAINING_GROUPS, NeRFTrainConfig, member_run
+from nerfpipe.core.params import load_params
+from nerfpipe.core.runtime import pick_device
+from nerfpipe.data.loader import load_scene
+from nerfpipe.evaluation.scoring import evaluate_run
+from nerfpipe.image import metrics
+from nerfpipe.nerf.model import render_views
+from nerfpipe.training.trainer import StepContext, train_nerf
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
@@ -200,7 +199,7 @@ def main() -> None:
     g = TRAINING_GROUPS[group]
     params = load_params(REPO / "params.yaml")
     overrides = apply_overrides(params, args.set)
-    member = member_run(params, g.stage, g.members, model_name, g.data_key, g.families)
+    member = member_run(params, group, model_name)
     root = SHARED / folder
     dynamic = member.field.dynamic
     load = dict(resolution=args.resolution, white_background=True, require_time=dynamic, load_masks=False)

@@ -6,7 +6,7 @@ Importing nerfpipe before torch fixes MKL/OpenMP to a static thread team and MKL
 the environment wins (``MKL_CBWR=AUTO`` gives back MKL's own choice of path)."""
 import os as _os
 
-from nerfpipe.runtime_env import REPRODUCIBLE_ENV as _REPRODUCIBLE_ENV
+from nerfpipe.core.env import REPRODUCIBLE_ENV as _REPRODUCIBLE_ENV
 
 for _key, _value in {**_REPRODUCIBLE_ENV, "ONEDNN_PRIMITIVE_CACHE_CAPACITY": "4096"}.items():
     _os.environ.setdefault(_key, _value)

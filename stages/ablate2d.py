@@ -5,14 +5,16 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass
 
-from nerfpipe.cli import stage_main
-from nerfpipe.config import load_section
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
-from nerfpipe.fit2d import fit_image
-from nerfpipe.images import read_rgb_png, save_png
-from nerfpipe.runs import RunLayout
-from nerfpipe.runtime import pick_device
-from nerfpipe.utils import peak_rss_mb, write_json
+from nerfpipe.core.files import write_json
+from nerfpipe.core.measure import peak_rss_mb
+from nerfpipe.core.params import load_section
+from nerfpipe.core.runtime import pick_device
+from nerfpipe.fit2d.fit import fit_image
+from nerfpipe.image.io import read_rgb_png, save_png
+from nerfpipe.pipeline import paths
+from nerfpipe.pipeline.cli import stage_main
+from nerfpipe.pipeline.paths import RunLayout
 
 
 @dataclass(frozen=True)
@@ -25,7 +27,6 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--config", required=True, help="a key of ablate2d.configs")
     ap.add_argument("--seed", type=int, required=True)
-    ap.add_argument("--image", default="data/image/image.png")
     return ap
 
 
@@ -36,7 +37,7 @@ def configure(params, args) -> Ablate2DRun:
 
 def run(cfg: Ablate2DRun, args) -> None:
     layout = RunLayout.of("ablate2d", args.config, args.seed)
-    image = read_rgb_png(args.image)
+    image = read_rgb_png(paths.IMAGE)
     result = fit_image(image, cfg.model, cfg.train, seed=args.seed, device=pick_device(),
                        log_dir=layout.logs, resume_dir=layout.resume)
     out = layout.out

@@ -5,29 +5,12 @@ metrics/capacity/<group>-<candidate>.json (PSNR, SSIM, parameters, seconds, memo
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import tempfile
-from dataclasses import dataclass
-from pathlib import Path
 
-from nerfpipe.capacity import candidate_record
-from nerfpipe.cli import stage_main
-from nerfpipe.config import load_section
-from nerfpipe.config.nerf import TRAINING_GROUPS, CapacityConfig, FieldConfig, NeRFTrainConfig, candidate_field
+from nerfpipe.config.nerf import TRAINING_GROUPS, CapacityConfig, candidate_field, group_train
 from nerfpipe.config.scenes import TRAIN_LOAD_KEYS, SceneLoadConfig
-from nerfpipe.data.from_config import load_split
-from nerfpipe.evaluate import evaluate_run
-from nerfpipe.runtime import pick_device
-from nerfpipe.train import train_nerf
-from nerfpipe.utils import write_json
-
-
-@dataclass(frozen=True)
-class CapacityRun:
-    field: FieldConfig
-    train: NeRFTrainConfig
-    data: SceneLoadConfig
-    probe: CapacityConfig
+from nerfpipe.core.params import load_section
+from nerfpipe.pipeline.capacity import CapacityRun, capacity_candidate
+from nerfpipe.pipeline.cli import stage_main
 
 
 def parser() -> argparse.ArgumentParser:
@@ -38,29 +21,13 @@ def parser() -> argparse.ArgumentParser:
 
 
 def configure(params, args) -> CapacityRun:
-    g = TRAINING_GROUPS[args.group]
-    return CapacityRun(candidate_field(params, args.group, args.candidate),
-                       load_section(NeRFTrainConfig, f"{g.stage}.train", params),
-                       load_section(SceneLoadConfig, g.data_key, params, keys=TRAIN_LOAD_KEYS),
+    return CapacityRun(candidate_field(params, args.group, args.candidate), group_train(params, args.group),
+                       load_section(SceneLoadConfig, TRAINING_GROUPS[args.group].data_key, params, keys=TRAIN_LOAD_KEYS),
                        load_section(CapacityConfig, "capacity", params, keys=("steps", "seed")))
 
 
 def run(cfg: CapacityRun, args) -> None:
-    scene, dynamic = TRAINING_GROUPS[args.group].scene, cfg.field.dynamic
-    train_cfg = dataclasses.replace(cfg.train, steps=cfg.probe.steps, eval_every=cfg.probe.steps,
-                                    checkpoint_every=cfg.probe.steps)
-    train = load_split(cfg.data, scene, "train", dynamic=dynamic)
-    monitor = load_split(cfg.data, scene, "val", dynamic=dynamic, max_frames=train_cfg.eval_views)
-    val = load_split(cfg.data, scene, "val", dynamic=dynamic)     # model selection on held-out views, never on test
-    device = pick_device()
-    with tempfile.TemporaryDirectory() as work:     # only the scores are kept
-        summary = train_nerf(cfg.field, train_cfg, train, monitor, work, seed=cfg.probe.seed, device=device,
-                             progress=False)
-        scores, _ = evaluate_run(work, val, device, precision=train_cfg.precision, chunk=train_cfg.chunk)
-    record = candidate_record(args.group, args.candidate, cfg.field, scores, summary, cfg.probe.steps)
-    write_json(record, Path("metrics/capacity") / f"{args.group}-{args.candidate}.json")
-    print(f"capacity {args.group}-{args.candidate}: {scores['psnr']:.2f} dB, {scores['params']} params, "
-          f"{summary.train_seconds:.1f} s")
+    capacity_candidate(args.group, args.candidate, cfg)
 
 
 if __name__ == "__main__":

@@ -4,12 +4,10 @@ stage depends on its output, whose content never changes, so passing this check 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from nerfpipe.cli import stage_main
 from nerfpipe.config.pipeline import check_all
-
-OUT = Path("data/params.ok")
+from nerfpipe.pipeline import paths
+from nerfpipe.pipeline.cli import stage_main
 
 
 def parser() -> argparse.ArgumentParser:
@@ -21,8 +19,8 @@ def configure(params, args) -> list[str]:
 
 
 def run(sections: list[str], args) -> None:
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text("params.yaml checked\n")
+    paths.PARAMS_OK.parent.mkdir(parents=True, exist_ok=True)
+    paths.PARAMS_OK.write_text("params.yaml checked\n")
     print(f"check_params: {len(sections)} sections of params.yaml are consistent")
 
 

@@ -2,18 +2,17 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from nerfpipe.cli import stage_main
-from nerfpipe.config import load_section
 from nerfpipe.config.fit2d import ImageDataConfig
-from nerfpipe.images import load_source_image, save_png
-from nerfpipe.utils import write_json
+from nerfpipe.core.files import write_json
+from nerfpipe.core.params import load_section
+from nerfpipe.image.io import load_source_image, save_png
+from nerfpipe.pipeline import paths
+from nerfpipe.pipeline.cli import stage_main
 
 
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--out", default="data/image")
     return ap
 
 
@@ -23,9 +22,9 @@ def configure(params, args) -> ImageDataConfig:
 
 def run(cfg: ImageDataConfig, args) -> None:
     img = load_source_image(cfg.image, cfg.image_size)
-    save_png(Path(args.out) / "image.png", img)
-    write_json({"source": cfg.image, "size": cfg.image_size}, Path(args.out) / "info.json")
-    print(f"prepare_image: {cfg.image} -> {args.out}/image.png {img.shape}")
+    save_png(paths.IMAGE, img)
+    write_json({"source": cfg.image, "size": cfg.image_size}, paths.IMAGE_INFO)
+    print(f"prepare_image: {cfg.image} -> {paths.IMAGE} {img.shape}")
 
 
 if __name__ == "__main__":

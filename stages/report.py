@@ -3,18 +3,15 @@ metrics and logs of this run. Reads only the report section of params.yaml, so a
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from nerfpipe.cli import stage_main
-from nerfpipe.config import load_section
 from nerfpipe.config.report import ReportConfig
-from nerfpipe.report import Inputs, build_report, data_summary
+from nerfpipe.core.params import load_section
+from nerfpipe.pipeline.cli import stage_main
+from nerfpipe.pipeline.report import write_report
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--out", default="reports/report.md")
-    return ap
+    return argparse.ArgumentParser(description=__doc__)
 
 
 def configure(params, args) -> ReportConfig:
@@ -22,11 +19,7 @@ def configure(params, args) -> ReportConfig:
 
 
 def run(cfg: ReportConfig, args) -> None:
-    summary = data_summary(Path("data/image/info.json"), Path("data/scenes/static/scene_info.json"),
-                           Path("data/scenes/dynamic/scene_info.json"))
-    text = build_report(Inputs(), summary, psnr_levels=cfg.psnr_levels, dpi=cfg.dpi, width=cfg.figure_width)
-    Path(args.out).write_text(text)
-    print(f"wrote {args.out}")
+    write_report(cfg)
 
 
 if __name__ == "__main__":

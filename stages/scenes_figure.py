@@ -3,18 +3,15 @@ from __future__ import annotations
 
 import argparse
 
-from nerfpipe.cli import stage_main
-from nerfpipe.config import load_section
 from nerfpipe.config.scenes import SceneLoadConfig
-from nerfpipe.scenes.figure import scenes_figure
+from nerfpipe.core.params import load_section
+from nerfpipe.pipeline import paths
+from nerfpipe.pipeline.cli import stage_main
+from nerfpipe.reporting.scenes import scenes_figure
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--static", default="data/scenes/static")
-    ap.add_argument("--dynamic", default="data/scenes/dynamic")
-    ap.add_argument("--out", default="reports/figures/scenes.png")
-    return ap
+    return argparse.ArgumentParser(description=__doc__)
 
 
 def configure(params, args) -> int:
@@ -24,7 +21,8 @@ def configure(params, args) -> int:
 
 
 def run(resolution: int, args) -> None:
-    print(scenes_figure(args.static, args.dynamic, args.out, resolution=resolution))
+    print(scenes_figure(paths.scene_dir("static"), paths.scene_dir("dynamic"), paths.FIGURES / "scenes.png",
+                        resolution=resolution))
 
 
 if __name__ == "__main__":

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
-from pathlib import Path
 
-from nerfpipe import ablation
-from nerfpipe.cli import stage_main
-from nerfpipe.config import build, load_list, member_names, section
 from nerfpipe.config.fit2d import Fit2DModelConfig
+from nerfpipe.core.params import build, load_list, member_names, section
+from nerfpipe.fit2d.table import collect
+from nerfpipe.pipeline import paths
+from nerfpipe.pipeline.cli import stage_main
+from nerfpipe.reporting.fit2d import plot_reconstructions, plot_speed_accuracy
 
 
 @dataclass(frozen=True)
@@ -19,10 +20,7 @@ class Table2DConfig:
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--runs", default="runs/ablate2d")
-    ap.add_argument("--image", default="data/image/image.png")
-    return ap
+    return argparse.ArgumentParser(description=__doc__)
 
 
 def configure(params, args) -> Table2DConfig:
@@ -34,11 +32,13 @@ def configure(params, args) -> Table2DConfig:
 
 
 def run(cfg: Table2DConfig, args) -> None:
-    table = ablation.collect(cfg.configs, cfg.seeds, args.runs, "metrics/ablate2d")
-    Path("reports/tables").mkdir(parents=True, exist_ok=True)
-    table.to_csv("reports/tables/ablation2d.csv", index=False, float_format="%.4f")
-    ablation.plot_reconstructions(table, args.image, args.runs, cfg.seeds[0], "reports/figures/ablate2d/recon.png")
-    ablation.plot_speed_accuracy(table, "reports/figures/ablate2d/speed_accuracy.png")
+    runs, figures = paths.RUNS / "ablate2d", paths.figure_dir("ablate2d")
+    table = collect(cfg.configs, cfg.seeds, runs, paths.METRICS / "ablate2d")
+    out = paths.table_file("ablation2d")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out, index=False, float_format="%.4f")
+    plot_reconstructions(table, paths.IMAGE, runs, cfg.seeds[0], figures / "recon.png")
+    plot_speed_accuracy(table, figures / "speed_accuracy.png")
     print(table.to_string(index=False))
 
 

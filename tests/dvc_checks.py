@@ -8,6 +8,7 @@ called with a mapping that records each value and each key set it hands out. Not
 from __future__ import annotations
 
 import importlib.util
+import re
 import shlex
 import sys
 from collections.abc import Mapping
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import yaml
 
-from nerfpipe.provenance import import_closure
+from nerfpipe.core.provenance import import_closure, runs_code
 
 
 class RecordingMapping(Mapping):
@@ -60,6 +61,13 @@ def stage_records(repo: Path) -> list[dict]:
                     deps.append(dep.def_path)
             out.append({"name": stage.name, "cmd": stage.cmd, "deps": deps, "params": params})
     return out
+
+
+def stage_outputs(repo: Path) -> list[tuple[str, str]]:
+    """(stage, path) for every out, metric and plot of every stage of ``repo``'s dvc.yaml (expanded)."""
+    from dvc.repo import Repo
+    with Repo(str(repo)) as r:
+        return [(stage.name, out.def_path.rstrip("/")) for stage in r.index.stages for out in stage.outs]
 
 
 RESULT_FOLDERS = ("metrics", "reports")
@@ -142,3 +150,66 @@ def _load_script(path: Path):
     sys.modules[spec.name] = module      # dataclasses look their module up while the class is built
     spec.loader.exec_module(module)
     return module
+
+
+# ------------------------------------------------------------------------------------------------- writing the deps
+
+def code_deps(repo: Path, script: Path) -> list[str]:
+    """The code deps a stage running ``script`` needs: the script, and its nerfpipe import closure with every folder
+    whose modules it imports all (recursively) given as the folder; single files elsewhere."""
+    repo = Path(repo).resolve()
+    files = {p.relative_to(repo).as_posix() for p in import_closure(script, repo)}
+    folders = sorted({Path(f).parent.as_posix() for f in files if Path(f).parent.as_posix() != "nerfpipe"},
+                     key=lambda d: d.count("/"))
+    whole = []
+    for folder in folders:
+        if any(folder == w or folder.startswith(w + "/") for w in whole):
+            continue
+        modules = {p.relative_to(repo).as_posix() for p in (repo / folder).rglob("*.py") if runs_code(p.resolve())}
+        if modules <= files:
+            whole.append(folder)
+    kept = [f for f in files if not any(f.startswith(w + "/") for w in whole)]
+    return [script.relative_to(repo).as_posix()] + sorted(kept + whole)
+
+
+def write_deps(repo: Path) -> list[str]:
+    """Rewrite the code deps (``stages/`` and ``nerfpipe/`` lines) of every stage of ``repo``'s dvc.yaml to
+    :func:`code_deps`; other deps keep their place. Returns the stages whose deps changed."""
+    repo = Path(repo).resolve()
+    lines = (repo / "dvc.yaml").read_text().splitlines()
+    out, changed, i = [], [], 0
+    stage, module = None, None
+    while i < len(lines):
+        line = lines[i]
+        header = _STAGE.match(line)
+        if header:
+            stage, module = header.group(1), None
+        cmd = _CMD.match(line)
+        if cmd:
+            module = cmd.group(1)
+        dep = _CODE_DEP.match(line)
+        if dep and module is not None:
+            indent, block = dep.group(1), []
+            while i < len(lines) and _CODE_DEP.match(lines[i]):
+                block.append(lines[i].strip()[2:])
+                i += 1
+            new = code_deps(repo, repo.joinpath(*module.split(".")).with_suffix(".py"))
+            if block != new:
+                changed.append(stage)
+            out += [f"{indent}- {d}" for d in new]
+            continue
+        out.append(line)
+        i += 1
+    (repo / "dvc.yaml").write_text("\n".join(out) + "\n")
+    return changed
+
+
+_STAGE = re.compile(r"^  ([a-z_0-9]+):\s*$")
+_CMD = re.compile(r"^\s+cmd: python -m (stages\.[a-z_0-9]+)")
+_CODE_DEP = re.compile(r"^(\s+)- (?:stages|nerfpipe)/")
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] != ["--write-deps"]:
+        sys.exit("usage: python -m tests.dvc_checks --write-deps   (rewrites the code deps of dvc.yaml)")
+    print("code deps rewritten:", ", ".join(write_deps(Path(__file__).resolve().parents[1])) or "none")

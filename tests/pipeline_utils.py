@@ -12,7 +12,7 @@ from pathlib import Path
 
 import yaml
 
-from nerfpipe.workspace import copy_workspace
+from nerfpipe.pipeline.workspace import copy_workspace
 from tests.conftest import REPO
 
 TINY_TRAIN = dict(steps=6, batch_rays=64, precision="fp32", eval_every=3, eval_views=1, checkpoint_every=2,

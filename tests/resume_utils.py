@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from nerfpipe.train import STOP_AFTER_STEP_ENV, train_nerf
+from nerfpipe.training.trainer import STOP_AFTER_STEP_ENV, train_nerf
 
 CPU = torch.device("cpu")
 

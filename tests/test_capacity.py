@@ -1,16 +1,16 @@
 """Right-sizing: the choice rule, candidates built over the sized member, and the member files that let a new
 choice retrain only the `model: auto` members."""
 import copy
-import json
 
 import pandas as pd
 import pytest
 import yaml
 
-from nerfpipe.capacity import auto_flags, choose, chosen_field, member_file, write_member_files
-from nerfpipe.config import ConfigError
 from nerfpipe.config.nerf import candidate_field
 from nerfpipe.config.pipeline import check_all
+from nerfpipe.core.params import ConfigError
+from nerfpipe.evaluation.capacity import choose
+from nerfpipe.pipeline.members import auto_flags, chosen_field, member_file, write_member_files
 from tests.conftest import REPO
 
 PARAMS = yaml.safe_load((REPO / "params.yaml").read_text())
@@ -34,14 +34,13 @@ def test_a_candidate_overrides_the_sized_member_over_the_stage_defaults():
     params = copy.deepcopy(PARAMS)
     params["capacity"]["static"]["candidates"]["wide"] = {"width": 200}
     field = candidate_field(params, "static", "wide")
-    defaults = params["train_static"]["defaults"]
-    assert field.width == 200 and field.depth == defaults["depth"] and field.field == "nerf5d"
+    assert field.width == 200 and field.depth == params["nerf"]["field"]["depth"] and field.field == "nerf5d"
     dynamic = candidate_field(params, "dynamic", "default")
     assert dynamic.field == "tnerf" and dynamic.time_freqs == params["pretrain"]["models"]["tnerf"]["time_freqs"]
 
 
 def _choices():
-    field = {**PARAMS["train_static"]["defaults"], "width": 64, "skips": []}
+    field = {**PARAMS["nerf"]["field"], **PARAMS["train_static"]["defaults"], "width": 64, "skips": []}
     return {"static": {"candidate": "small", "psnr": 20.0, "params": 1234, "field_config": field},
             "dynamic": {"candidate": "default", "psnr": 19.0, "params": 5678,
                         "field_config": {**PARAMS["pretrain"]["defaults"], "field": "tnerf", "time_freqs": 6}}}

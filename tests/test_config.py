@@ -3,9 +3,9 @@ import math
 import pytest
 import yaml
 
-from nerfpipe.config import ConfigError, build, load_list, load_section, member_names
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
 from nerfpipe.config.nerf import FieldConfig
+from nerfpipe.core.params import ConfigError, build, load_list, load_section, member_names
 from tests.conftest import REPO
 
 
@@ -110,10 +110,10 @@ def _report_scale_overrides() -> list[tuple[str, object]]:
 
 
 def test_make_report_scale_sets_the_reports_network_and_schedule_and_passes_the_checks():
-    from nerfpipe.config import load_params
     from nerfpipe.config.finetune import eval_steps
-    from nerfpipe.config.nerf import DYNAMIC_FIELDS, STATIC_FIELDS, member_run
+    from nerfpipe.config.nerf import member_run
     from nerfpipe.config.pipeline import check_all
+    from nerfpipe.core.params import load_params
     params = load_params(REPO / "params.yaml")
     overrides = _report_scale_overrides()
     assert len(overrides) >= 20
@@ -124,8 +124,8 @@ def test_make_report_scale_sets_the_reports_network_and_schedule_and_passes_the_
             node = node[part]                       # a typo in the Makefile is a KeyError here
         node[leaf] = value
     check_all(params)
-    static = member_run(params, "train_static", "variants", "nerf5d", "data.static", STATIC_FIELDS)
-    dnerf = member_run(params, "pretrain", "models", "dnerf", "data.dynamic", DYNAMIC_FIELDS)
+    static = member_run(params, "static", "nerf5d")
+    dnerf = member_run(params, "dynamic", "dnerf")
     for field in (static.field, dnerf.field):
         assert (field.depth, field.width, tuple(field.skips)) == (8, 256, (4,))
         assert (field.point_sampler, field.n_coarse, field.n_fine, field.fine_network) == ("hierarchical", 64, 128,

@@ -12,7 +12,7 @@ from tests.pipeline_utils import copy_repo
 
 
 def test_every_stage_depends_on_its_import_closure():
-    assert dependency_problems(REPO) == []
+    assert dependency_problems(REPO) == [], "rewrite the code deps: python -m tests.dvc_checks --write-deps"
 
 
 def test_every_stage_declares_exactly_the_params_it_reads():
@@ -34,12 +34,12 @@ def test_a_left_over_metrics_file_is_caught(tmp_path):
 def test_a_removed_dependency_line_is_caught(tmp_path):
     repo = copy_repo(tmp_path / "repo")
     text = (repo / "dvc.yaml").read_text()
-    # drop the renderer folder from the static training stage only
+    # drop the NeRF layer's folder from the static training stage only
     block = re.search(r"  train_static:\n.*?\n\n", text, re.S).group(0)
-    (repo / "dvc.yaml").write_text(text.replace(block, block.replace("      - nerfpipe/render\n", "", 1)))
+    (repo / "dvc.yaml").write_text(text.replace(block, block.replace("      - nerfpipe/nerf\n", "", 1)))
     problems = dependency_problems(repo)
     assert problems and all(p.startswith("train_static@") for p in problems)
-    assert any("imports nerfpipe/render/renderer.py but no dep covers it" in p for p in problems)
+    assert any("imports nerfpipe/nerf/render/renderer.py but no dep covers it" in p for p in problems)
 
 
 def test_an_over_declared_param_is_caught(tmp_path):

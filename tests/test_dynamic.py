@@ -5,12 +5,12 @@ import math
 import pytest
 import torch
 
-from nerfpipe.config import ConfigError, load_section
-from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
-from nerfpipe.data import load_scene
-from nerfpipe.evaluate import evaluate_run
-from nerfpipe.model import load_model
-from nerfpipe.train import train_nerf
+from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig, field_layers
+from nerfpipe.core.params import ConfigError, load_section
+from nerfpipe.data.loader import load_scene
+from nerfpipe.data.models import load_model
+from nerfpipe.evaluation.scoring import evaluate_run
+from nerfpipe.training.trainer import train_nerf
 from tests.resume_utils import full_and_resumed
 
 CPU = torch.device("cpu")
@@ -70,13 +70,14 @@ def test_one_time_per_batch_needs_a_dynamic_field(tiny_static_scene, tmp_path):
 
 
 def test_pretrain_config_errors():
-    from tests.conftest import REPO
     import yaml
+
+    from tests.conftest import REPO
     params = yaml.safe_load((REPO / "params.yaml").read_text())
 
     def member(**kw):
         edited = {**params, "pretrain": {**params["pretrain"], "models": {"m": kw}}}
-        return load_section(FieldConfig, "pretrain.models.m", edited, defaults="pretrain.defaults")
+        return load_section(FieldConfig, "pretrain.models.m", edited, defaults=field_layers("dynamic"))
 
     with pytest.raises(ConfigError, match=r"pretrain\.models\.m\.field: got 'dnerf3', allowed: 'nerf5d'"):
         member(field="dnerf3")

@@ -3,9 +3,9 @@ import math
 import pytest
 import torch
 
-from nerfpipe.encoding import REFERENCE_BASE, PositionalEncoding, encoded_dim, positional_encoding
-from nerfpipe.fields import NeRFField
-from nerfpipe.mlp import MLP
+from nerfpipe.nerf.encoding import REFERENCE_BASE, PositionalEncoding, encoded_dim, positional_encoding
+from nerfpipe.nerf.fields import NeRFField
+from nerfpipe.nerf.mlp import MLP
 
 
 def test_dims_match_report_counts():

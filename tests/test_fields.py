@@ -4,8 +4,8 @@ from __future__ import annotations
 import pytest
 import torch
 
-from nerfpipe.fields import DNeRFField, NeRFField, make_field
-from nerfpipe.render import render_rays
+from nerfpipe.nerf.fields import DNeRFField, NeRFField, make_field
+from nerfpipe.nerf.render import render_rays
 
 
 def _inputs(n=64, seed=0):

@@ -5,10 +5,11 @@ import torch
 
 from nerfpipe.config.finetune import FinetuneEvalConfig, FinetuneTrainConfig, MSEMapConfig
 from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
-from nerfpipe.data import load_scene
-from nerfpipe.finetune import finetune_run
-from nerfpipe.model import load_model
-from nerfpipe.train import train_nerf
+from nerfpipe.data.loader import load_scene
+from nerfpipe.data.models import load_model
+from nerfpipe.guided.finetune import finetune_run
+from nerfpipe.nerf.pixel_samplers import MSEKnobs
+from nerfpipe.training.trainer import train_nerf
 from tests.resume_utils import stopped_then_resumed
 
 CPU = torch.device("cpu")
@@ -29,7 +30,7 @@ def test_a_killed_mse_finetuning_run_resumes_to_the_same_weights_and_scores(tiny
     evals = FinetuneEvalConfig(precision="fp32", chunk=1024)
     run = lambda name: finetune_run(tmp_path / "pretrained", "mse", cfg, evals, (9, 15), train, val, test,
                                     tmp_path / name, seed=1, device=CPU, resume_dir=tmp_path / f"{name}_ckpt",
-                                    weights=weights, refresh_every=4,
+                                    knobs=MSEKnobs(refresh_every=4), maps={"weights": weights},
                                     mse_map=MSEMapConfig(patch=4, precision="fp32", chunk=1024), progress=False)
     full, full_scores = run("full")
     # stopped after the step-9 evaluation and the step-8 map refresh

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import torch
 
-from nerfpipe.config import ConfigError
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig
-from nerfpipe.fit2d import ImageField, fit_image, pixel_coordinates
-from nerfpipe.images import load_source_image
-from nerfpipe.tracking import read_series
+from nerfpipe.core.params import ConfigError
+from nerfpipe.fit2d.fit import ImageField, fit_image, pixel_coordinates
+from nerfpipe.image.io import load_source_image
+from nerfpipe.training.logs import read_series
 
 CPU = torch.device("cpu")
 

@@ -8,9 +8,9 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from nerfpipe.config import ConfigError, build
 from nerfpipe.config.scenes import DynamicSceneConfig, StaticSceneConfig
-from nerfpipe.data import SceneError, area_resize, file_split_for, load_scene, resize_rgba, resolve_scene_root
+from nerfpipe.core.params import ConfigError, build
+from nerfpipe.data.loader import SceneError, area_resize, file_split_for, load_scene, resize_rgba, resolve_scene_root
 
 CAX = 0.6911112070083618
 DNERF_SCENES = ("bouncingballs", "hellwarrior", "hook", "jumpingjacks", "lego", "mutant", "standup", "trex")
@@ -256,9 +256,10 @@ def test_real_nerf_synthetic_lego(shared_datasets):
     assert d.images.shape == (2, 50, 50, 3) and d.times is None
     assert d.focal == pytest.approx(555.5556 / 8, rel=1e-5)
     assert 0.05 < d.alpha.mean() < 0.6 and d.images.max() <= 1.0
-    from nerfpipe.data import read_transforms
     import torch
-    from nerfpipe.cameras import get_rays
+
+    from nerfpipe.data.loader import read_transforms
+    from nerfpipe.nerf.cameras import get_rays
     poses = read_transforms(root / "transforms_test.json")["poses"]
     assert np.allclose(np.linalg.norm(poses[:, :3, 3], axis=1), 4.0311, atol=1e-3)
     for p in poses[::25]:
@@ -271,7 +272,7 @@ def test_real_nerf_synthetic_lego(shared_datasets):
 @pytest.mark.realdata
 @pytest.mark.parametrize("name", DNERF_SCENES)
 def test_real_dnerf_times(shared_datasets, name):
-    from nerfpipe.data import read_transforms
+    from nerfpipe.data.loader import read_transforms
     root = shared_datasets / "dnerf" / name
     for split in ("train", "val", "test"):
         t = read_transforms(root / f"transforms_{split}.json", require_time=True)["times"]

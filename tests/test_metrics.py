@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from nerfpipe import metrics
+from nerfpipe.image import metrics
 
 
 def test_report_offset_is_20_log10_255():

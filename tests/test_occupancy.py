@@ -5,13 +5,12 @@ import math
 import pytest
 import torch
 
-from nerfpipe.config import ConfigError, build
 from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
-from nerfpipe.data import load_scene
-from nerfpipe.model import load_model
-from nerfpipe.render import (OccupancyGrid, grid_density_fn, occupancy_samples, ray_aabb, render_image,
-                             render_rays)
-from nerfpipe.train import train_nerf
+from nerfpipe.core.params import ConfigError, build
+from nerfpipe.data.loader import load_scene
+from nerfpipe.data.models import load_model
+from nerfpipe.nerf.render import OccupancyGrid, grid_density_fn, occupancy_samples, ray_aabb, render_image, render_rays
+from nerfpipe.training.trainer import train_nerf
 from tests.conftest import RecordingField
 from tests.resume_utils import full_and_resumed
 
@@ -121,8 +120,8 @@ def test_skipping_empty_cells_changes_nothing():
 def test_grid_pass_values_and_gradients_match_a_dense_masked_reference():
     # Reference without the renderer's kept-sample gather/scatter: query the field at every sample, zero the
     # samples the grid drops, composite densely. Colour, depth and every parameter's gradient must agree.
-    from nerfpipe.fields import NeRFField
-    from nerfpipe.render.volume import volume_render
+    from nerfpipe.nerf.fields import NeRFField
+    from nerfpipe.nerf.render.volume import volume_render
     torch.manual_seed(0)
     field = NeRFField(depth=2, width=16, skips=(), xyz_freqs=2, dir_freqs=1)
     g = torch.Generator().manual_seed(5)
@@ -154,7 +153,7 @@ def test_grid_pass_values_and_gradients_match_a_dense_masked_reference():
 
 def test_a_dense_grid_renders_in_bounded_padded_slices(monkeypatch):
     # A full grid keeps every sample: without autograd the field sees at most MAX_QUERY_ROWS (padded) points a call.
-    from nerfpipe.render import batching
+    from nerfpipe.nerf.render import batching
     g = torch.Generator().manual_seed(4)
     rays_o = (torch.tensor([3.0, 0.0, 0.0]) + 0.3 * torch.randn(16, 16, 3, generator=g))
     rays_d = (torch.tensor([-1.0, 0.0, 0.0]) + 0.2 * torch.randn(16, 16, 3, generator=g))
@@ -224,16 +223,16 @@ def test_a_dead_density_field_trains_on_a_full_grid_and_the_summary_says_so(tiny
     field = FieldConfig(field="nerf5d", depth=2, width=16, skips=(), n_coarse=16, n_fine=0,
                         point_sampler="occupancy", grid_resolution=8)
     cfg = NeRFTrainConfig(steps=8, batch_rays=32, precision="fp32", grid_update_every=2, eval_every=100)
-    import nerfpipe.model as model_mod
+    import nerfpipe.nerf.model as model_mod
     real_build = model_mod.build_model
 
-    def dead_build(cfg_, device):
-        m = real_build(cfg_, device)
+    def dead_build(cfg_, device, speed=model_mod.SpeedOptions()):
+        m = real_build(cfg_, device, speed)
         with torch.no_grad():
             m.coarse.sigma_head.bias.fill_(-1e3)            # ReLU(sigma) == 0 everywhere, as a dead density
         return m
 
-    import nerfpipe.train as train_mod
+    import nerfpipe.training.trainer as train_mod
     monkeypatch.setattr(train_mod, "build_model", dead_build)
     summary = train_nerf(field, cfg, train, val, tmp_path, seed=0, device=CPU, progress=False)
     assert summary.grid_fallbacks == 3                       # updates before steps 2, 4, 6

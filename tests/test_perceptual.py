@@ -8,7 +8,7 @@ import pytest
 from scipy.ndimage import gaussian_filter
 from scipy.signal import convolve2d
 
-from nerfpipe import metrics
+from nerfpipe.image import metrics
 
 
 def _texture(size=64, seed=0) -> np.ndarray:

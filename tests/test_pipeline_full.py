@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from nerfpipe.reference import TABLE1
+from nerfpipe.evaluation.reference import TABLE1
 from tests.pipeline_utils import copy_run, dvc, edit_params, git_commit, ran_stages, stale_stages
 
 pytestmark = pytest.mark.slow

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from nerfpipe.overview import collect_runs
+from nerfpipe.reporting.overview import collect_runs
 from tests.pipeline_utils import copy_run, dvc, edit_params, lock_hash, ran_stages, stale_stages
 
 pytestmark = pytest.mark.slow
@@ -19,8 +19,9 @@ CPU = torch.device("cpu")
 
 def _independent_scores(repo, run_dir, scene_dir, test_split, dynamic):
     """PSNR of a saved model on the test views, from the loader, the model file and a numpy formula only."""
-    from nerfpipe.data import load_scene
-    from nerfpipe.model import load_model, render_views
+    from nerfpipe.data.loader import load_scene
+    from nerfpipe.data.models import load_model
+    from nerfpipe.nerf.model import render_views
     test = load_scene(repo / scene_dir, "test", resolution=16, test_split=test_split, require_time=dynamic)
     model, _ = load_model(repo / run_dir, CPU)
     rgb = render_views(model, test, CPU, precision="fp32", chunk=1024)["rgb"]
@@ -117,7 +118,7 @@ def test_a_code_change_retrains_from_step_zero(tmp_path, tiny_run):
     killed = dvc(repo, "repro", "pretrain@tnerf-0", check=False, env={"NERFPIPE_STOP_AFTER_STEP": "4"})
     assert "stopped after the checkpoint of step 4" in killed.stdout + killed.stderr
     assert (repo / "checkpoints/pretrain/tnerf-0/checkpoint.pt").is_file()
-    volume = repo / "nerfpipe/render/volume.py"                 # a file in the stage's import closure
+    volume = repo / "nerfpipe/nerf/render/volume.py"                 # a file in the stage's import closure
     volume.write_text(volume.read_text() + "\n# an edit: the checkpoint was written by other code\n")
     again = dvc(repo, "repro", "pretrain@tnerf-0")
     assert "resuming" not in again.stdout

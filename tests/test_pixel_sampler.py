@@ -2,11 +2,10 @@
 its mask, the uniform floor, and every fallback to uniform instead of a crash or NaN probabilities."""
 import math
 
-import numpy as np
 import pytest
 import torch
 
-from nerfpipe.pixel_sampler import MaskSampler, PixelSampler, WeightedSampler
+from nerfpipe.nerf.pixel_samplers import MaskSampler, PixelSampler, WeightedSampler
 
 # chi-square 0.999 quantiles (tables): 11 and 3 degrees of freedom
 CHI2_999 = {11: 31.264, 3: 16.266}

@@ -1,4 +1,4 @@
-"""The feature-plane field (nerfpipe/fields/planes.py): bilinear look-ups against values worked out by hand and
+"""The feature-plane field (nerfpipe/nerf/fields/planes.py): bilinear look-ups against values worked out by hand and
 against an independent numpy interpolation, the product across planes, its config keys and learning-rate scale."""
 from __future__ import annotations
 
@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from nerfpipe.config.core import ConfigError, build
 from nerfpipe.config.nerf import FieldConfig
-from nerfpipe.fields import TriPlaneField, make_field
-from nerfpipe.fields.planes import PLANE_AXES, sample_planes
-from nerfpipe.model import build_model, field_kwargs
+from nerfpipe.core.params import ConfigError, build
+from nerfpipe.nerf.fields import FIELDS, TriPlaneField, make_field
+from nerfpipe.nerf.fields.planes import PLANE_AXES, sample_planes
+from nerfpipe.nerf.model import build_model
 
 
 def _bilinear(plane: np.ndarray, col: float, row: float) -> np.ndarray:
@@ -97,7 +97,7 @@ def test_outputs_ranges_fp32_and_gradients_reach_every_plane():
 
 
 def test_truncated_exp_keeps_large_densities_from_blowing_up_the_gradient():
-    from nerfpipe.fields.planes import TruncExp
+    from nerfpipe.nerf.fields.planes import TruncExp
     x = torch.tensor([0.0, 20.0], requires_grad=True)
     y = TruncExp.apply(x)
     y.sum().backward()
@@ -113,7 +113,7 @@ def _cfg(**kw) -> FieldConfig:
 
 def test_config_keys_belong_to_their_field():
     cfg = _cfg()
-    assert field_kwargs(cfg) == dict(resolutions=(8, 16), channels=4, depth=2, width=16, dir_freqs=4, bound=1.5)
+    assert FIELDS["planes"].kwargs(cfg) == dict(resolutions=(8, 16), channels=4, depth=2, width=16, dir_freqs=4, bound=1.5)
     assert isinstance(build_model(cfg, torch.device("cpu")).coarse, TriPlaneField)
     with pytest.raises(ConfigError, match=r"p\.plane_resolutions: missing; field 'planes' needs it"):
         _cfg(plane_resolutions=None)
@@ -127,8 +127,8 @@ def test_config_keys_belong_to_their_field():
 
 def test_a_planes_member_trains_at_lr_scale_times_the_stage_rate(tiny_static_scene, tmp_path):
     from nerfpipe.config.nerf import NeRFTrainConfig
-    from nerfpipe.data import load_scene
-    from nerfpipe.train import train_nerf
+    from nerfpipe.data.loader import load_scene
+    from nerfpipe.training.trainer import train_nerf
     train, val = load_scene(tiny_static_scene, "train"), load_scene(tiny_static_scene, "val")
     cfg = NeRFTrainConfig(steps=4, batch_rays=64, lr=1e-3, lr_final=1e-4, precision="fp32", eval_every=4,
                           eval_views=1, checkpoint_every=4, grid_update_every=2)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from nerfpipe.cameras import focal_from_camera_angle, get_rays, get_rays_np, project_points
+from nerfpipe.nerf.cameras import focal_from_camera_angle, get_rays, get_rays_np, project_points
 
 
 def _c2w_looking_at_origin(eye) -> torch.Tensor:

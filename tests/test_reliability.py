@@ -7,15 +7,14 @@ import os
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 import torch
 import yaml
 
-from nerfpipe import utils
-from nerfpipe.config import ConfigError
 from nerfpipe.config.pipeline import check_all
-from nerfpipe.render import render_rays
+from nerfpipe.core import files
+from nerfpipe.core.params import ConfigError
+from nerfpipe.nerf.render import render_rays
 from tests.conftest import REPO
 
 PARAMS = yaml.safe_load((REPO / "params.yaml").read_text())
@@ -91,25 +90,27 @@ def test_a_stage_says_a_config_error_in_one_line(tmp_path):
     params["train_static"]["train"]["steps"] = 0
     path = tmp_path / "params.yaml"
     path.write_text(yaml.safe_dump(params))
-    plain = _stage(["stages.train_static", "--variant", "nerf5d", "--seed", "0", "--params", str(path)])
+    args = ["stages.train", "--group", "static", "--member", "nerf5d", "--seed", "0", "--params", str(path)]
+    plain = _stage(args)
     assert plain.returncode == 2
-    assert plain.stderr.splitlines()[0] == ("stage train_static: error: train_static.train.steps: got 0, "
+    assert plain.stderr.splitlines()[0] == ("stage train: error: train_static.train.steps: got 0, "
                                             "allowed: >= 1 and <= 10000000")
     assert "Traceback" not in plain.stderr
-    debug = _stage(["stages.train_static", "--variant", "nerf5d", "--seed", "0", "--params", str(path)],
-                   env={"NERFPIPE_DEBUG": "1"})
+    debug = _stage(args, env={"NERFPIPE_DEBUG": "1"})
     assert debug.returncode != 0 and "Traceback" in debug.stderr and "ConfigError" in debug.stderr
 
 
 def test_a_missing_scene_is_one_line_naming_the_folder(tmp_path):
-    res = _stage(["stages.eval_static", "--scene", str(tmp_path / "nowhere")])
-    assert res.returncode == 2 and "nowhere: scene folder not found" in res.stderr.splitlines()[0]
+    # a workspace without the scene folder (no make_scene run there): the evaluation names the folder it looked for
+    res = _stage(["stages.evaluate", "--group", "static", "--params", str(REPO / "params.yaml")], cwd=tmp_path,
+                 env={"PYTHONPATH": str(REPO)})
+    assert res.returncode == 2 and "data/scenes/static: scene folder not found" in res.stderr.splitlines()[0]
 
 
 @pytest.mark.parametrize("writer", ["json", "torch"])
 def test_a_write_that_fails_half_way_leaves_the_previous_file(tmp_path, monkeypatch, writer):
     path = tmp_path / ("m.json" if writer == "json" else "c.pt")
-    save = (lambda obj: utils.write_json(obj, path)) if writer == "json" else (lambda obj: utils.atomic_torch_save(obj, path))
+    save = (lambda obj: files.write_json(obj, path)) if writer == "json" else (lambda obj: files.atomic_torch_save(obj, path))
     save({"psnr": 20.0, "weights": [1, 2, 3]})
     before = path.read_bytes()
     real = os.fsync
@@ -126,7 +127,7 @@ def test_a_write_that_fails_half_way_leaves_the_previous_file(tmp_path, monkeypa
 
 
 def test_non_finite_numbers_never_reach_a_metrics_file(tmp_path):
-    utils.write_json({"psnr": float("nan"), "ssim": float("inf"), "ok": 1.0}, tmp_path / "m.json")
+    files.write_json({"psnr": float("nan"), "ssim": float("inf"), "ok": 1.0}, tmp_path / "m.json")
     assert (tmp_path / "m.json").read_text().split() == ['{', '"psnr":', 'null,', '"ssim":', 'null,', '"ok":', '1.0', '}']
 
 

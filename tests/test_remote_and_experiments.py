@@ -8,7 +8,7 @@ import sys
 import pandas as pd
 import pytest
 
-from nerfpipe.sweeps import experiment_rows, load_sweep
+from nerfpipe.pipeline.sweeps import experiment_rows, load_sweep
 from tests.pipeline_utils import copy_repo, copy_run, dvc, edit_params, env_for, git_commit, ran_stages
 
 pytestmark = pytest.mark.slow
@@ -69,7 +69,7 @@ def test_a_named_sweep_runs_as_queued_experiments_and_travels_by_exp_push_and_pu
     _git(repo, "push", "-q", "origin", "HEAD:refs/heads/main")
     dvc(repo, "push")
 
-    proc = subprocess.run([sys.executable, "-m", "nerfpipe.sweeps", "tiny_mix", "--jobs", "1"], cwd=repo,
+    proc = subprocess.run([sys.executable, "-m", "nerfpipe.pipeline.sweeps", "tiny_mix", "--jobs", "1"], cwd=repo,
                           env=env_for(repo), capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "sweep tiny_mix: 2 experiments with -j 1" in proc.stdout

@@ -6,8 +6,14 @@ import math
 import pytest
 import torch
 
-from nerfpipe.render import (hierarchical_samples, render_image, render_rays, sample_pdf, stratified_samples,
-                             volume_render)
+from nerfpipe.nerf.render import (
+    hierarchical_samples,
+    render_image,
+    render_rays,
+    sample_pdf,
+    stratified_samples,
+    volume_render,
+)
 from tests.conftest import RecordingField
 
 
@@ -244,7 +250,7 @@ def test_render_image_chunks_match_one_batch():
 
 
 def test_render_without_autograd_queries_the_field_in_bounded_slices(monkeypatch):
-    from nerfpipe.render import batching
+    from nerfpipe.nerf.render import batching
     monkeypatch.setattr(batching, "MAX_QUERY_ROWS", 512)
     g = torch.Generator().manual_seed(9)
     rays_o = torch.randn(20, 20, 3, generator=g) * 0.2 + torch.tensor([0.0, 0.0, -3.0])

@@ -5,9 +5,9 @@ import json
 import imageio.v3 as iio
 import pandas as pd
 
-from nerfpipe.metrics import REPORT_PSNR_OFFSET_DB
-from nerfpipe.reference import TABLE1
-from nerfpipe.report import Inputs, build_report, memory_lines, memory_table, ratio_phrase
+from nerfpipe.evaluation.reference import TABLE1
+from nerfpipe.image.metrics import REPORT_PSNR_OFFSET_DB
+from nerfpipe.reporting.report import Inputs, build_report, memory_lines, memory_table, ratio_phrase
 
 
 def _inputs(tmp_path) -> Inputs:
@@ -119,7 +119,7 @@ def test_speed_ratios_say_slower_when_they_are(tmp_path):
 
 def test_time_to_psnr_reads_only_the_logs_of_current_runs(tmp_path):
     # a member removed from params.yaml leaves its DVCLive logs behind; the table must not list it
-    from nerfpipe.tracking import PLOTS
+    from nerfpipe.training.logs import PLOTS
     inp = _inputs(tmp_path)
     for run, psnrs in (("nerf5d-0", (12.0, 16.0)), ("gone-0", (15.5, 19.0))):
         series = inp.logs / "train_static" / run / PLOTS / "val"

@@ -7,7 +7,7 @@ import sys
 import pytest
 import torch
 
-from nerfpipe.runtime import autocast, cpu_flags, make_adam, resolve_precision
+from nerfpipe.core.runtime import autocast, cpu_flags, make_adam, resolve_precision
 
 CPU = torch.device("cpu")
 

@@ -7,13 +7,21 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from nerfpipe.data import load_scene
-from nerfpipe.cameras import get_rays_np, look_at
+from nerfpipe.data.loader import load_scene
+from nerfpipe.nerf.cameras import get_rays_np, look_at
 from nerfpipe.scenes import primitives as P
-from nerfpipe.scenes.scene import (Light, Material, Primitive, Scene, build_scene, motion_mask, primitive_ids,
-                                   render_rgba)
-from nerfpipe.scenes.writer import write_procedural_scene
+from nerfpipe.scenes.scene import (
+    Light,
+    Material,
+    Primitive,
+    Scene,
+    build_scene,
+    motion_mask,
+    primitive_ids,
+    render_rgba,
+)
 from nerfpipe.scenes.textures import Checker, Noise, Solid, Stripes
+from nerfpipe.scenes.writer import write_procedural_scene
 
 RES = 24
 
@@ -246,6 +254,7 @@ def test_motion_masks(dynamic_dir):
 
 
 def test_stages_end_to_end_tiny(tmp_path):
+    import os
     import subprocess
     import sys
     from pathlib import Path
@@ -256,15 +265,17 @@ def test_stages_end_to_end_tiny(tmp_path):
         full[key].update(resolution=12, n_train=3, n_val=1, n_test=2, supersample=1)
     params = tmp_path / "params.yaml"
     params.write_text(yaml.safe_dump({"data": full}))
-    run = lambda *a: subprocess.run([sys.executable, "-m", *a], cwd=repo, check=True, capture_output=True, text=True)
-    run("stages.make_static_scene", "--params", str(params), "--out", str(tmp_path / "s"))
-    run("stages.make_dynamic_scene", "--params", str(params), "--out", str(tmp_path / "d"))
-    run("stages.scenes_figure", "--params", str(params), "--static", str(tmp_path / "s"),
-        "--dynamic", str(tmp_path / "d"), "--out", str(tmp_path / "fig.png"))
-    fig = iio.imread(tmp_path / "fig.png")
+    env = {**os.environ, "PYTHONPATH": str(repo)}       # the stages of this checkout, run in a workspace of their own
+    run = lambda *a: subprocess.run([sys.executable, "-m", *a, "--params", str(params)], cwd=tmp_path, check=True,
+                                    capture_output=True, text=True, env=env)
+    run("stages.make_scene", "--group", "static")
+    run("stages.make_scene", "--group", "dynamic")
+    run("stages.scenes_figure")
+    fig = iio.imread(tmp_path / "reports/figures/scenes.png")
     assert fig.shape[0] > 100 and fig.shape[1] > 200 and fig[..., :3].std() > 10   # drawn, not blank
-    assert load_scene(tmp_path / "d", "test").times.shape == (2,)
-    assert json.loads((tmp_path / "s" / "scene_info.json").read_text())["counts"] == {"train": 3, "val": 1, "test": 2}
+    assert load_scene(tmp_path / "data/scenes/dynamic", "test").times.shape == (2,)
+    counts = json.loads((tmp_path / "data/scenes/static/scene_info.json").read_text())["counts"]
+    assert counts == {"train": 3, "val": 1, "test": 2}
 
 
 @pytest.mark.parametrize("dynamic", [False, True])

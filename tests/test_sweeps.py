@@ -3,9 +3,9 @@ back from `dvc exp show --json` (its 3.x layout)."""
 import pytest
 import yaml
 
-from nerfpipe.config import ConfigError
-from nerfpipe.errors import UserError
-from nerfpipe.sweeps import Sweep, check_sweep, experiment_rows, load_sweep
+from nerfpipe.core.errors import UserError
+from nerfpipe.core.params import ConfigError
+from nerfpipe.pipeline.sweeps import Sweep, check_sweep, experiment_rows, load_sweep
 from tests.conftest import REPO
 
 PARAMS = yaml.safe_load((REPO / "params.yaml").read_text())

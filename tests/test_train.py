@@ -3,19 +3,19 @@ render's background, determinism, and PE beating raw inputs on a tiny procedural
 import math
 import shutil
 
+import nerfpipe.training.trainer as train_mod
 import numpy as np
 import pandas as pd
 import pytest
 import torch
 
-import nerfpipe.train as train_mod
-from nerfpipe import metrics
 from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
-from nerfpipe.data import load_scene
-from nerfpipe.model import load_model
-from nerfpipe.pixel_sampler import OneFrameSampler, PixelSampler, RayBank
-from nerfpipe.tracking import read_series
-from nerfpipe.train import STOP_AFTER_STEP_ENV, train_nerf
+from nerfpipe.data.loader import load_scene
+from nerfpipe.data.models import load_model
+from nerfpipe.image import metrics
+from nerfpipe.nerf.pixel_samplers import OneFrameSampler, PixelSampler, RayBank
+from nerfpipe.training.logs import read_series
+from nerfpipe.training.trainer import STOP_AFTER_STEP_ENV, train_nerf
 
 CPU = torch.device("cpu")
 TINY = dict(depth=2, width=32, skips=(), n_coarse=12, n_fine=12)
@@ -137,7 +137,7 @@ def test_validation_renders_on_the_data_background(tiny_static_scene, tmp_path):
     summary = train_nerf(FieldConfig(field="nerf5d", **TINY), cfg, train, val, tmp_path, seed=0, device=CPU,
                          progress=False)
     model, _ = load_model(tmp_path, CPU)
-    from nerfpipe.cameras import get_rays
+    from nerfpipe.nerf.cameras import get_rays
     psnrs = []
     for i in range(cfg.eval_views):
         o, d = get_rays(val.H, val.W, val.focal, torch.from_numpy(val.poses[i]))
@@ -149,7 +149,7 @@ def test_validation_renders_on_the_data_background(tiny_static_scene, tmp_path):
 
 
 def test_auto_precision_is_resolved_and_recorded(tiny_static_scene, tmp_path):
-    from nerfpipe.runtime import resolve_precision
+    from nerfpipe.core.runtime import resolve_precision
     train, val = _data(tiny_static_scene)
     cfg = NeRFTrainConfig(steps=2, batch_rays=32, precision="auto", eval_every=100)
     summary = train_nerf(FieldConfig(field="nerf5d", **TINY), cfg, train, val, tmp_path, seed=0, device=CPU,
@@ -159,7 +159,7 @@ def test_auto_precision_is_resolved_and_recorded(tiny_static_scene, tmp_path):
 
 def test_same_params_and_seed_give_the_same_numbers(tiny_static_scene, tiny_dynamic_scene, tmp_path):
     # bf16 autocast on every available thread: the configuration whose threads once gave different losses
-    from nerfpipe.runtime import configure_runtime
+    from nerfpipe.core.runtime import configure_runtime
     configure_runtime()
     cases = [(FieldConfig(field="nerf5d", depth=2, width=32, skips=(), n_coarse=24, n_fine=0,
                           point_sampler="occupancy", grid_resolution=16), _data(tiny_static_scene)),
@@ -203,7 +203,7 @@ def test_pe_beats_no_pe_on_tiny_scene(tiny_static_scene, tmp_path):
     test = load_scene(tiny_static_scene, "test")
     cfg = NeRFTrainConfig(steps=600, batch_rays=256, lr=4e-3, lr_final=4e-4, precision="fp32", eval_every=1000,
                           grid_update_every=8)
-    from nerfpipe.evaluate import evaluate_run
+    from nerfpipe.evaluation.scoring import evaluate_run
     scores = {}
     for kind in ("nerf5d", "nerf5d_nope"):
         field = FieldConfig(field=kind, depth=3, width=64, skips=(), xyz_freqs=6, n_coarse=48, n_fine=0,

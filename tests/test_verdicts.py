@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from nerfpipe import verdicts
+from nerfpipe.evaluation import verdicts
 
 
 def test_paired_difference_and_standard_error_by_hand():

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from nerfpipe.config import ConfigError, build, load_list
-from nerfpipe.config.finetune import (DeltaMapConfig, DeltaRunsConfig, MSEMapConfig, ThresholdConfig, eval_steps)
-from nerfpipe.data import SceneData
-from nerfpipe.weightmaps import block_mean, delta_map, mask_scores, mse_weights, threshold_value
+from nerfpipe.config.finetune import DeltaMapConfig, MSEMapConfig, ThresholdConfig, eval_steps
+from nerfpipe.core.params import ConfigError, build, load_list
+from nerfpipe.data.loader import SceneData
+from nerfpipe.guided.weightmaps import block_mean, delta_map, mask_scores, mse_weights, threshold_value
+from nerfpipe.nerf.pixel_samplers import DeltaKnobs
 
 
 def test_block_mean_by_hand_with_edge_blocks_kept():
@@ -90,7 +91,7 @@ def test_thresholds_and_mask_scores():
 
 def test_sampler_and_map_config_errors_name_the_key():
     with pytest.raises(ConfigError, match=r"finetune\.delta\.mix: got 1\.5, allowed: >= 0\.0 and <= 1\.0"):
-        build(DeltaRunsConfig, {"mix": 1.5}, "finetune.delta")
+        build(DeltaKnobs, {"mix": 1.5}, "finetune.delta")
     with pytest.raises(ConfigError, match=r"weightmaps\.mse\.exponent: got -0\.4, allowed: >= 0\.0"):
         build(MSEMapConfig, {"exponent": -0.4}, "weightmaps.mse")
     with pytest.raises(ConfigError, match=r"weightmaps\.mse\.exponent: got nan, expected a finite number"):

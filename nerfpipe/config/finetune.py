@@ -3,14 +3,18 @@
 evaluation (``eval_finetune``)."""
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Literal
 
-from nerfpipe.config.core import ConfigError, Precision, spec
+from nerfpipe.config.nerf import check_crop
+from nerfpipe.core.params import ConfigError, Precision, spec
+from nerfpipe.image.metrics import PERCEPTUAL
+from nerfpipe.nerf.pixel_samplers import SAMPLERS
 
 ThresholdMethod = Literal["otsu", "quantile", "absolute"]
-GUIDED_SAMPLERS = ("mse", "delta")
-FINETUNE_SAMPLERS = ("uniform", *GUIDED_SAMPLERS)
+FINETUNE_SAMPLERS = tuple(SAMPLERS)      # the pixel-sampler registry (nerfpipe.nerf.pixel_samplers) lists them
+GUIDED_SAMPLERS = tuple(name for name, kind in SAMPLERS.items() if kind.weight_map is not None)
 
 
 @dataclass(frozen=True)
@@ -73,30 +77,9 @@ class FinetuneEvalConfig:
     max_views: int = spec(0, lo=0)
 
 
-@dataclass(frozen=True)
-class UniformRunsConfig:
-    models: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class MSERunsConfig:
-    """``uniform_fraction``: that share of every batch drawn uniformly (instant-ngp: 1/2; the report: 0).
-    ``refresh_every``: rebuild the map from the current model every that many steps (0: the report's one map)."""
-    models: tuple[str, ...] = ()
-    uniform_fraction: float = spec(0.0, lo=0.0, hi=1.0)
-    refresh_every: int = spec(0, lo=0)
-
-
-@dataclass(frozen=True)
-class DeltaRunsConfig:
-    """``mix``: the share of every (guided part of a) batch drawn inside the mask (the report: 0.5)."""
-    models: tuple[str, ...] = ()
-    mix: float = spec(0.5, lo=0.0, hi=1.0)
-    uniform_fraction: float = spec(0.0, lo=0.0, hi=1.0)
-
-
-SAMPLER_RUNS = {"uniform": UniformRunsConfig, "mse": MSERunsConfig, "delta": DeltaRunsConfig}
-SAMPLER_KNOBS = {"uniform": (), "mse": ("uniform_fraction", "refresh_every"), "delta": ("mix", "uniform_fraction")}
+def sampler_knobs(sampler: str) -> tuple[str, ...]:
+    """The keys of ``finetune.<sampler>`` beside ``models``: its registry entry's knobs."""
+    return tuple(f.name for f in dataclasses.fields(SAMPLERS[sampler].knobs))
 
 
 def check_eval_at(eval_at: tuple[float, ...], key_path: str) -> None:
@@ -127,4 +110,7 @@ class EvalFinetuneConfig:
     (figures and ``*_moving`` metrics; centred on the frame where the scene has no motion masks)."""
     frame: int = spec(0, lo=0)
     crop: int = spec(48, lo=8, hi=4096)
-    perceptual: tuple[Literal["msssim", "vif", "detail"], ...] = ()
+    perceptual: tuple[str, ...] = spec((), choices=PERCEPTUAL)
+
+    def validate(self, path: str) -> None:
+        check_crop(self.perceptual, self.crop, path)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from nerfpipe.config.core import Precision, spec
+from nerfpipe.core.params import Precision, spec
 
 
 @dataclass(frozen=True)

@@ -2,15 +2,17 @@
 (``train_static``, ``pretrain``, ``eval_static``, ``eval_pretrain``)."""
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Literal, Mapping
 
-from nerfpipe.config.core import ConfigError, Precision, build, load_list, load_section, member_names, section, spec
 from nerfpipe.config.scenes import EVAL_LOAD_KEYS, TRAIN_LOAD_KEYS, SceneLoadConfig
+from nerfpipe.core.params import ConfigError, Precision, build, load_list, load_section, member_names, section, spec
+from nerfpipe.image.metrics import METRICS, PERCEPTUAL
+from nerfpipe.nerf.fields import FIELDS, field_kinds
 
-FieldKind = Literal["nerf5d", "nerf3d", "nerf5d_nope", "tnerf", "dnerf", "planes"]
-STATIC_FIELDS = ("nerf5d", "nerf3d", "nerf5d_nope", "planes")   # planes: a K-Planes-style field, beyond the report
-DYNAMIC_FIELDS = ("tnerf", "dnerf")
+STATIC_FIELDS = field_kinds("static")      # the field registry (nerfpipe.nerf.fields) says which kinds exist
+DYNAMIC_FIELDS = field_kinds("dynamic")
 PointSampler = Literal["hierarchical", "occupancy"]
 # dnerf's deformation head: "uniform" is torch's default Linear init (as the official D-NeRF code), so at the start
 # every frame sees the canonical field through a different random warp; "zero" starts it at dx = 0 for every t (a
@@ -34,7 +36,7 @@ class FieldConfig:
     """One NeRF model: the field (network) and how points are sampled along its rays. The report's 5D NeRF is
     ``depth: 8, width: 256, skips: [4], xyz_freqs: 10, dir_freqs: 4, point_sampler: hierarchical, n_coarse: 64,
     n_fine: 128, fine_network: true``. Keys defaulting to None do not apply to every field kind."""
-    field: FieldKind = "nerf5d"
+    field: str = spec("nerf5d", choices=tuple(FIELDS))
     depth: int = spec(8, lo=1, hi=16)
     width: int = spec(256, lo=4, hi=2048)
     skips: tuple[int, ...] = spec((4,), lo=0, hi=15)   # the input joins the output of these layers (NeRF: 4)
@@ -68,7 +70,7 @@ class FieldConfig:
 
     @property
     def dynamic(self) -> bool:
-        return self.field in DYNAMIC_FIELDS
+        return FIELDS[self.field].family == "dynamic"
 
     def validate(self, path: str) -> None:
         if self.fine_network and self.n_fine == 0:
@@ -79,12 +81,11 @@ class FieldConfig:
         if self.point_sampler == "hierarchical" and self.n_fine > 0 and self.n_coarse < 3:
             raise ConfigError(f"{path}.n_coarse: hierarchical sampling needs >= 3 coarse samples, got {self.n_coarse}")
         _check_skips(self.skips, self.depth, f"{path}.skips")
-        if self.field == "planes" and self.skips:
-            raise ConfigError(f"{path}.skips: field 'planes' has no PE(x) trunk to skip into; set skips: [] "
+        if self.skips and "skips" not in FIELDS[self.field].knobs:
+            raise ConfigError(f"{path}.skips: field {self.field!r} has no PE(x) trunk to skip into; set skips: [] "
                               f"(got {list(self.skips)})")
-        users = {"time_freqs": DYNAMIC_FIELDS, "deform_depth": ("dnerf",), "deform_width": ("dnerf",),
-                 "deform_skips": ("dnerf",), "deform_l1": ("dnerf",), "deform_head_init": ("dnerf",),
-                 "plane_resolutions": ("planes",), "plane_channels": ("planes",)}
+        # a knob that defaults to None applies to the kinds whose registry entry reads it, and to no other
+        users = {key: tuple(k for k, kind in FIELDS.items() if key in kind.knobs) for key in OPTIONAL_KNOBS}
         for key, fields in users.items():
             value, needed = getattr(self, key), self.field in fields
             if needed and value is None:
@@ -94,6 +95,10 @@ class FieldConfig:
                                   f"{self.field!r}")
         if self.field == "dnerf":
             _check_skips(self.deform_skips, self.deform_depth, f"{path}.deform_skips")
+
+
+# the knobs only some field kinds read (None: "does not apply"); FieldConfig.validate checks them against FIELDS
+OPTIONAL_KNOBS = tuple(f.name for f in dataclasses.fields(FieldConfig) if f.default is None)
 
 
 @dataclass(frozen=True)
@@ -112,7 +117,13 @@ class NeRFTrainConfig:
     grid_update_every: int = spec(16, lo=1)       # point_sampler occupancy: re-estimate the grid this often
 
 
-PerceptualMetric = Literal["msssim", "vif", "detail"]
+def check_crop(perceptual: tuple[str, ...], crop: int, path: str) -> None:
+    """The square around the moving part must be large enough for every perceptual metric scored on it."""
+    for name in perceptual:
+        if crop < METRICS[name].min_size:
+            raise ConfigError(f"{path}.crop: got {crop}, but {name} needs images of at least {METRICS[name].min_size} "
+                              f"px; allowed: >= {max(METRICS[n].min_size for n in perceptual)} with perceptual "
+                              f"{list(perceptual)}")
 
 
 @dataclass(frozen=True)
@@ -122,8 +133,11 @@ class EvalConfig:
     max_views: int = spec(0, lo=0)                # 0 = every test view
     gif_frames: int = spec(24, lo=0, hi=360)      # turntable / time-sweep GIF frames; 0 = none
     gif_resolution: int = spec(100, lo=8, hi=800)
-    perceptual: tuple[PerceptualMetric, ...] = ()  # metrics beside PSNR / SSIM (nerfpipe.metrics.PERCEPTUAL)
+    perceptual: tuple[str, ...] = spec((), choices=PERCEPTUAL)   # beside PSNR / SSIM (the metric registry's)
     crop: int = spec(48, lo=8, hi=4096)           # side of the square around the moving pixels for *_moving
+
+    def validate(self, path: str) -> None:
+        check_crop(self.perceptual, self.crop, path)
 
 
 def check_field_family(cfg: FieldConfig, allowed: tuple[str, ...], key_path: str) -> None:
@@ -150,10 +164,44 @@ class GroupEval:
     data: SceneLoadConfig
 
 
-def member_run(params, stage: str, members: str, name: str, data_key: str, allowed: tuple[str, ...]) -> MemberRun:
-    """``<stage>.<members>.<name>`` over ``<stage>.defaults``, ``<stage>.train`` and the training part of
-    ``data_key`` (resolution, background; not the test split)."""
-    key = f"{stage}.{members}.{name}"
+@dataclass(frozen=True)
+class TrainingGroup:
+    """A scene group: its training stage and where that lists its members, its data section, its evaluation stage
+    and metrics group, and the field kinds it allows."""
+    stage: str
+    members: str
+    data_key: str
+    eval_key: str
+    metrics: str
+    families: tuple[str, ...]
+
+    def member_key(self, name: str) -> str:
+        return f"{self.stage}.{self.members}.{name}"
+
+
+TRAINING_GROUPS = {"static": TrainingGroup("train_static", "variants", "data.static", "eval_static", "static",
+                                           STATIC_FIELDS),
+                   "dynamic": TrainingGroup("pretrain", "models", "data.dynamic", "eval_pretrain", "pretrain",
+                                            DYNAMIC_FIELDS)}
+# Both groups start from these sections; a group's own `train` and `defaults` win, and a member's keys over those.
+SHARED_TRAIN, SHARED_FIELD = "nerf.train", "nerf.field"
+
+
+def field_layers(group: str) -> tuple[str, ...]:
+    """The sections a member's field is built over, lowest first."""
+    return SHARED_FIELD, f"{TRAINING_GROUPS[group].stage}.defaults"
+
+
+def group_train(params, group: str) -> NeRFTrainConfig:
+    """``<stage>.train`` over ``nerf.train``."""
+    return load_section(NeRFTrainConfig, f"{TRAINING_GROUPS[group].stage}.train", params, defaults=(SHARED_TRAIN,))
+
+
+def member_run(params, group: str, name: str) -> MemberRun:
+    """Member ``name`` of a training group over ``<stage>.defaults`` and ``nerf.field``, the group's training knobs
+    and the training part of its data section (resolution, background; not the test split)."""
+    g = TRAINING_GROUPS[group]
+    key = g.member_key(name)
     node = section(params, key)
     if is_auto(node):
         if len(node) != 1:
@@ -161,35 +209,19 @@ def member_run(params, stage: str, members: str, name: str, data_key: str, allow
                               f"{', '.join(k for k in node if k != 'model')}")
         field = None
     else:
-        field = load_section(FieldConfig, key, params, defaults=f"{stage}.defaults")
-        check_field_family(field, allowed, key)
-    return MemberRun(field, load_section(NeRFTrainConfig, f"{stage}.train", params),
-                     load_section(SceneLoadConfig, data_key, params, keys=TRAIN_LOAD_KEYS))
+        field = load_section(FieldConfig, key, params, defaults=field_layers(group))
+        check_field_family(field, g.families, key)
+    return MemberRun(field, group_train(params, group),
+                     load_section(SceneLoadConfig, g.data_key, params, keys=TRAIN_LOAD_KEYS))
 
 
-def group_eval(params, stage: str, members: str, eval_key: str, data_key: str) -> GroupEval:
-    """The member names and seeds of training stage ``stage``, ``eval_key``'s knobs and the evaluation part of
-    ``data_key`` (with the test split)."""
-    return GroupEval(member_names(f"{stage}.{members}", params), load_list(f"{stage}.seeds", params),
-                     load_section(EvalConfig, eval_key, params),
-                     load_section(SceneLoadConfig, data_key, params, keys=EVAL_LOAD_KEYS))
-
-
-@dataclass(frozen=True)
-class TrainingGroup:
-    """A scene group: the training stage, where its members are listed, its data section, the field kinds it
-    allows and the scene folder its stages read."""
-    stage: str
-    members: str
-    data_key: str
-    families: tuple[str, ...]
-    scene: str
-
-
-TRAINING_GROUPS = {"static": TrainingGroup("train_static", "variants", "data.static", STATIC_FIELDS,
-                                           "data/scenes/static"),
-                   "dynamic": TrainingGroup("pretrain", "models", "data.dynamic", DYNAMIC_FIELDS,
-                                            "data/scenes/dynamic")}
+def group_eval(params, group: str) -> GroupEval:
+    """The member names and seeds of a training group, its evaluation stage's knobs and the evaluation part of its
+    data section (with the test split)."""
+    g = TRAINING_GROUPS[group]
+    return GroupEval(member_names(f"{g.stage}.{g.members}", params), load_list(f"{g.stage}.seeds", params),
+                     load_section(EvalConfig, g.eval_key, params),
+                     load_section(SceneLoadConfig, g.data_key, params, keys=EVAL_LOAD_KEYS))
 
 
 def is_auto(node) -> bool:
@@ -201,7 +233,7 @@ def candidate_field(params: Mapping, group: str, candidate: str) -> FieldConfig:
     stage's defaults. A candidate changes sizes, not the kind of field."""
     g = TRAINING_GROUPS[group]
     member = section(params, f"capacity.{group}.member")
-    member_key = f"{g.stage}.{g.members}.{member}"
+    member_key = g.member_key(member)
     key = f"capacity.{group}.candidates.{candidate}"
     base, over = section(params, member_key), section(params, key)
     over = {} if over is None else over
@@ -213,8 +245,8 @@ def candidate_field(params: Mapping, group: str, candidate: str) -> FieldConfig:
     if "field" in over:
         raise ConfigError(f"{key}.field: a candidate sizes {member_key}'s field and cannot change its kind; "
                           f"remove it")
-    defaults = section(params, f"{g.stage}.defaults")
-    field = build(FieldConfig, {**defaults, **base, **over}, key, strict=True)
+    layers = [section(params, k) for k in field_layers(group)]
+    field = build(FieldConfig, {k: v for layer in (*layers, base, over) for k, v in layer.items()}, key, strict=True)
     check_field_family(field, g.families, key)
     return field
 

@@ -9,18 +9,33 @@ from __future__ import annotations
 
 from typing import Mapping
 
-from nerfpipe.config.core import ConfigError, load_list, load_section, member_names, section
-from nerfpipe.config.finetune import (FINETUNE_SAMPLERS, SAMPLER_KNOBS, SAMPLER_RUNS, DeltaMapConfig,
-                                      EvalFinetuneConfig, FinetuneEvalConfig, FinetuneTrainConfig, MSEMapConfig,
-                                      eval_steps)
+from nerfpipe.config.finetune import (
+    FINETUNE_SAMPLERS,
+    DeltaMapConfig,
+    EvalFinetuneConfig,
+    FinetuneEvalConfig,
+    FinetuneTrainConfig,
+    MSEMapConfig,
+    eval_steps,
+    sampler_knobs,
+)
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig, ImageDataConfig
-from nerfpipe.config.nerf import (TRAINING_GROUPS, CapacityConfig, FieldConfig, StabilityConfig, candidate_field,
-                                  group_eval, is_auto, member_run)
+from nerfpipe.config.nerf import (
+    TRAINING_GROUPS,
+    CapacityConfig,
+    FieldConfig,
+    StabilityConfig,
+    candidate_field,
+    group_eval,
+    is_auto,
+    member_run,
+)
 from nerfpipe.config.report import ReportConfig
 from nerfpipe.config.scenes import DynamicSceneConfig, StaticSceneConfig
+from nerfpipe.core.params import ConfigError, load_list, load_section, member_names, section
+from nerfpipe.nerf.pixel_samplers import SAMPLERS
 
-
-SECTIONS = ("data", "ablate2d", "train_static", "eval_static", "pretrain", "eval_pretrain", "weightmaps", "finetune",
+SECTIONS = ("data", "ablate2d", "nerf", "train_static", "eval_static", "pretrain", "eval_pretrain", "weightmaps", "finetune",
             "eval_finetune", "stability", "capacity", "report")
 
 
@@ -48,12 +63,13 @@ def check_all(params: Mapping) -> list[str]:
         raise ConfigError(f"params.yaml: unknown section {unknown[0]!r}; allowed: {', '.join(SECTIONS)}")
     _only(params, "data", ("image", "image_size", "static", "dynamic"))
     _only(params, "ablate2d", ("seeds", "train", "configs"))
+    _only(params, "nerf", ("train", "field"))
     _only(params, "train_static", ("seeds", "train", "defaults", "variants"))
     _only(params, "pretrain", ("seeds", "train", "defaults", "models"))
     _only(params, "weightmaps", ("mse", "delta"))
     _only(params, "finetune", ("seeds", "eval_at", "train", "eval", *FINETUNE_SAMPLERS))
     for sampler in FINETUNE_SAMPLERS:
-        _only(params, f"finetune.{sampler}", ("models", *SAMPLER_KNOBS[sampler]))
+        _only(params, f"finetune.{sampler}", ("models", *sampler_knobs(sampler)))
     _only(params, "stability", ("steps", "seed", "collapse_opacity", "stall_db", "lr_scales", "static", "dynamic"))
     load_section(ImageDataConfig, "data", params, keys=("image", "image_size"))
     load_section(StaticSceneConfig, "data.static", params)
@@ -65,10 +81,9 @@ def check_all(params: Mapping) -> list[str]:
         load_section(Fit2DModelConfig, f"ablate2d.configs.{name}", params)
 
     members = {}      # stage -> member -> its field (an auto member: the sized member's, the kind it will have)
-    for (group, g), eval_key in zip(TRAINING_GROUPS.items(), ("eval_static", "eval_pretrain")):
-        runs = {n: member_run(params, g.stage, g.members, n, g.data_key, g.families).field
-                for n in member_names(f"{g.stage}.{g.members}", params)}
-        group_eval(params, g.stage, g.members, eval_key, g.data_key)
+    for group, g in TRAINING_GROUPS.items():
+        runs = {n: member_run(params, group, n).field for n in member_names(f"{g.stage}.{g.members}", params)}
+        group_eval(params, group)
         sized = _check_capacity_group(params, group, runs)
         members[g.stage] = {n: sized if f is None else f for n, f in runs.items()}
 
@@ -90,7 +105,7 @@ def check_all(params: Mapping) -> list[str]:
     for sampler in FINETUNE_SAMPLERS:
         models = load_list(f"finetune.{sampler}.models", params, str, allow_empty=True)
         _subset(models, pretrained, f"finetune.{sampler}.models", "a pretrained model (pretrain.models)")
-        load_section(SAMPLER_RUNS[sampler], f"finetune.{sampler}", params, keys=SAMPLER_KNOBS[sampler])
+        load_section(SAMPLERS[sampler].knobs, f"finetune.{sampler}", params, keys=sampler_knobs(sampler))
     load_section(EvalFinetuneConfig, "eval_finetune", params)
 
     load_section(StabilityConfig, "stability", params, keys=("steps", "seed", "collapse_opacity", "stall_db"))

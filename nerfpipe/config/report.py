@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from nerfpipe.config.core import spec
+from nerfpipe.core.params import spec
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from nerfpipe.config.core import ConfigError, spec
+from nerfpipe.core.params import ConfigError, spec
 
 PROCEDURAL = "procedural"
 SceneTestSplit = Literal["test", "val"]
@@ -59,3 +59,6 @@ class SceneLoadConfig:
 
 TRAIN_LOAD_KEYS = ("resolution", "white_background")
 EVAL_LOAD_KEYS = ("resolution", "white_background", "test_split")
+
+
+SCENE_CONFIGS = {"static": StaticSceneConfig, "dynamic": DynamicSceneConfig}    # data.<group>

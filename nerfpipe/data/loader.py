@@ -18,7 +18,7 @@ from typing import Sequence
 import imageio.v3 as iio
 import numpy as np
 
-from nerfpipe.errors import UserError
+from nerfpipe.core.errors import UserError
 
 POINTER_FILE = "scene.json"
 SPLITS = ("train", "val", "test")

@@ -6,9 +6,9 @@ import shutil
 from pathlib import Path
 
 from nerfpipe.config.scenes import PROCEDURAL, DynamicSceneConfig, StaticSceneConfig
+from nerfpipe.core.files import write_json
 from nerfpipe.data.loader import POINTER_FILE, load_scene, read_transforms
 from nerfpipe.scenes.writer import write_procedural_scene
-from nerfpipe.utils import write_json
 
 
 def make_scene(cfg: StaticSceneConfig | DynamicSceneConfig, out_dir: str | Path, *, dynamic: bool,

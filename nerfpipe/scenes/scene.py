@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nerfpipe.cameras import get_rays_np
+from nerfpipe.nerf.cameras import get_rays_np
 from nerfpipe.scenes import primitives as P
 from nerfpipe.scenes.textures import Checker, Noise, Solid, Stripes, Texture
 

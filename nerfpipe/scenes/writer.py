@@ -14,9 +14,10 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 
-from nerfpipe.cameras import DEFAULT_CAMERA_ANGLE_X, circle_poses, focal_from_camera_angle, random_hemisphere_poses
+from nerfpipe.core.files import write_json
+from nerfpipe.core.measure import progress_bar, timer
+from nerfpipe.nerf.cameras import DEFAULT_CAMERA_ANGLE_X, circle_poses, focal_from_camera_angle, random_hemisphere_poses
 from nerfpipe.scenes.scene import Scene, build_scene, motion_mask, primitive_ids, render_rgba
-from nerfpipe.utils import progress_bar, timer, write_json
 
 SPLITS = ("train", "val", "test")
 

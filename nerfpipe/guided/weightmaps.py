@@ -1,0 +1,136 @@
+"""Weight maps that guide which training pixels fine-tuning draws (report Secs. 5-6).
+
+- MSE-patch map (Sec. 5): the pretrained model's squared error per training pixel, averaged over ``patch`` x
+  ``patch`` blocks of each frame (edge blocks of a frame whose size is not a multiple of the patch are kept,
+  smaller), raised to ``exponent``; a block N times worse is drawn N^exponent times as often.
+- Delta map (Sec. 6): for every training pixel, the sum over ``n`` equally spaced points of its ray of the L1 norm
+  of the D-NeRF deformation dx at the frame's time; a threshold on it gives the moving-region mask. The deformation
+  is unconstrained in empty space, so the plain sum can be large on every ray; ``weighting="render"`` weights each
+  point by its volume-rendering weight at that time instead (the expected |dx| where the ray meets matter).
+
+Arrays are per training pixel in the RayBank's frame-major order (frame, row, column), flattened.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+import torch
+
+from nerfpipe.data.loader import SceneData
+from nerfpipe.nerf.cameras import frame_rays
+from nerfpipe.nerf.render import compute_weights, ray_aabb
+
+THRESHOLD_METHODS = ("otsu", "quantile", "absolute")
+
+
+def block_mean(values: np.ndarray, patch: int) -> np.ndarray:
+    """Each pixel of ``values`` (..., H, W) replaced by the mean of its ``patch`` x ``patch`` block; blocks start at
+    the top-left corner and the last row / column of blocks may be smaller (kept, not cropped)."""
+    if patch < 1:
+        raise ValueError(f"patch must be >= 1, got {patch}")
+    *lead, h, w = values.shape
+    nh, nw = math.ceil(h / patch), math.ceil(w / patch)
+    padded = np.zeros((*lead, nh * patch, nw * patch), dtype=np.float64)
+    counts = np.zeros((nh * patch, nw * patch), dtype=np.float64)
+    padded[..., :h, :w] = values
+    counts[:h, :w] = 1.0
+    sums = padded.reshape(*lead, nh, patch, nw, patch).sum(axis=(-3, -1))
+    n = counts.reshape(nh, patch, nw, patch).sum(axis=(-3, -1))
+    means = sums / n
+    return np.repeat(np.repeat(means, patch, axis=-2), patch, axis=-1)[..., :h, :w]
+
+
+def mse_weights(renders: np.ndarray, targets: np.ndarray, patch: int, exponent: float) -> tuple[np.ndarray, dict]:
+    """Per-pixel weights (N*H*W,) float64 summing to 1 (or all zero when the model is perfect), and stats.
+
+    ``renders``, ``targets``: (N, H, W, 3). The squared error is averaged over colour channels, then over blocks."""
+    if renders.shape != targets.shape:
+        raise ValueError(f"renders {renders.shape} and targets {targets.shape} differ in shape")
+    if not (math.isfinite(exponent) and exponent >= 0):
+        raise ValueError(f"exponent must be finite and >= 0, got {exponent}")
+    err = ((renders.astype(np.float64) - targets.astype(np.float64)) ** 2).mean(axis=-1)     # (N, H, W)
+    blocks = block_mean(err, patch)
+    weights = np.power(blocks, exponent)          # exponent 0: every pixel alike (uniform); 1: proportional to MSE
+    total = weights.sum()
+    flat = (weights / total).reshape(-1) if total > 0 else weights.reshape(-1)
+    top = np.sort(flat)[::-1]
+    stats = {"pixels": int(flat.size), "mean_mse": float(err.mean()), "max_block_mse": float(blocks.max()),
+             "min_block_mse": float(blocks.min()),
+             "mass_in_top_10pct": float(top[: max(flat.size // 10, 1)].sum()) if total > 0 else math.nan,
+             "effective_fraction": float(1.0 / (flat.size * np.square(flat).sum())) if total > 0 else math.nan}
+    return flat, stats
+
+
+@torch.no_grad()
+def delta_map(deformation: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], data: SceneData, n_samples: int,
+              device: torch.device, *, bound: float | None = None, chunk: int = 4096,
+              density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor] | None = None) -> np.ndarray:
+    """(N*H*W,) sum over ``n_samples`` equally spaced points of each training ray of ``|dx|_1`` at its frame's time.
+
+    ``deformation(x (M, 3), t (M, 1)) -> dx (M, 3)``. The points are the midpoints of ``n_samples`` equal bins of
+    [near, far], or of the ray's chord through the box [-bound, bound]^3 when ``bound`` is given (the scene box of
+    an occupancy-grid model; a ray that misses the box sums to 0). With ``density(x, t) -> sigma (M,)`` each point
+    counts with its volume-rendering weight along the ray (equal bins, finite last bin)."""
+    if data.times is None:
+        raise ValueError(f"{data.root}: the delta map needs a dynamic scene with per-frame time")
+    if n_samples < 1:
+        raise ValueError(f"n_samples must be >= 1, got {n_samples}")
+    rays_o, rays_d = frame_rays(data.poses, data.H, data.W, data.focal, device)
+    out = []
+    for f in range(len(data)):
+        o, d = rays_o[f].reshape(-1, 3), rays_d[f].reshape(-1, 3)
+        for start in range(0, o.shape[0], chunk):
+            oc, dc = o[start:start + chunk], d[start:start + chunk]
+            if bound is None:
+                lo = torch.full((oc.shape[0],), data.near, device=device)
+                hi = torch.full((oc.shape[0],), data.far, device=device)
+                hit = torch.ones(oc.shape[0], dtype=torch.bool, device=device)
+            else:
+                t_in, t_out, hit = ray_aabb(oc, dc, bound)
+                lo = torch.maximum(t_in, torch.full_like(t_in, data.near))
+                hi = torch.minimum(t_out, torch.full_like(t_out, data.far))
+                hit = hit & (hi > lo)
+            frac = (torch.arange(n_samples, device=device, dtype=torch.float32) + 0.5) / n_samples
+            t = lo[:, None] + (hi - lo)[:, None] * frac                            # (R, S) midpoints
+            x = oc[:, None, :] + t[..., None] * dc[:, None, :]
+            times = torch.full((x.shape[0] * n_samples, 1), float(data.times[f]), device=device)
+            dx = deformation(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples, 3)
+            per_point = dx.abs().sum(dim=-1)                                     # (R, S)
+            if density is not None:
+                sigma = density(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples)
+                per_point = per_point * compute_weights(sigma, t, dc, deltas=((hi - lo) / n_samples)[:, None])
+            total = per_point.sum(dim=-1)
+            out.append(torch.where(hit, total, torch.zeros_like(total)).cpu())
+    return torch.cat(out).numpy().astype(np.float64)
+
+
+def threshold_value(values: np.ndarray, method: str, value: float) -> float:
+    """The mask threshold: Otsu's on ``values``; their ``value`` quantile (0 < value < 1); or ``value`` itself."""
+    if method == "otsu":
+        from skimage.filters import threshold_otsu
+        finite = values[np.isfinite(values)]
+        if finite.size == 0 or finite.min() == finite.max():
+            return float(finite.max()) if finite.size else math.inf      # one value: nothing is above it
+        return float(threshold_otsu(finite))
+    if method == "quantile":
+        if not 0 < value < 1:
+            raise ValueError(f"a quantile threshold must lie in (0, 1), got {value}")
+        return float(np.quantile(values, value))
+    if method == "absolute":
+        if not value >= 0:
+            raise ValueError(f"an absolute threshold must be >= 0, got {value}")
+        return float(value)
+    raise ValueError(f"unknown threshold method {method!r}; allowed: {', '.join(THRESHOLD_METHODS)}")
+
+
+def mask_scores(mask: np.ndarray, truth: np.ndarray) -> dict:
+    """IoU, precision and recall of a predicted moving-region mask against the ground truth (both bool)."""
+    mask, truth = np.asarray(mask, bool).reshape(-1), np.asarray(truth, bool).reshape(-1)
+    tp = float(np.sum(mask & truth))
+    fp, fn = float(np.sum(mask & ~truth)), float(np.sum(~mask & truth))
+    return {"iou": tp / (tp + fp + fn) if tp + fp + fn else math.nan,
+            "precision": tp / (tp + fp) if tp + fp else math.nan,
+            "recall": tp / (tp + fn) if tp + fn else math.nan,
+            "mask_fraction": float(mask.mean()), "truth_fraction": float(truth.mean())}

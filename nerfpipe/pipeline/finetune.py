@@ -1,0 +1,59 @@
+"""The fine-tuning stages as the pipeline runs them (report Secs. 5-6): run ``<model>-<sampler>-<seed>`` continues
+the pretrained run of that model and seed with a pixel sampler of the registry, reading the weight map its sampler
+draws from, and writes its model, logs and metrics file."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from nerfpipe.config.finetune import FinetuneEvalConfig, FinetuneTrainConfig, MSEMapConfig
+from nerfpipe.config.scenes import SceneLoadConfig
+from nerfpipe.core.files import read_json, write_json
+from nerfpipe.core.provenance import running_code_digest
+from nerfpipe.core.runtime import pick_device
+from nerfpipe.data.from_config import load_split
+from nerfpipe.guided.finetune import finetune_run, run_metrics
+from nerfpipe.nerf.pixel_samplers import SAMPLERS
+from nerfpipe.pipeline import paths
+from nerfpipe.pipeline.paths import RunLayout, finetune_name
+
+DYNAMIC = "dynamic"     # fine-tuning continues the dynamic group's pretrained runs
+
+
+@dataclass(frozen=True)
+class FinetuneRun:
+    """What a fine-tuning stage reads: the sampler and its knobs (its registry entry's dataclass), the shared
+    training and evaluation knobs, the absolute evaluation steps, the scene loading and (MSE refreshes) the map's."""
+    sampler: str
+    knobs: object
+    train: FinetuneTrainConfig
+    eval: FinetuneEvalConfig
+    steps: tuple[int, ...]
+    data: SceneLoadConfig
+    mse_map: MSEMapConfig | None
+
+
+def finetune_member(model: str, seed: int, cfg: FinetuneRun) -> dict:
+    """Fine-tune the pretrained ``model`` of ``seed`` with ``cfg.sampler``; returns its metrics record."""
+    layout = RunLayout("finetune", finetune_name(model, cfg.sampler, seed))
+    scene = paths.scene_dir(DYNAMIC)
+    train = load_split(cfg.data, scene, "train", dynamic=True)
+    val = load_split(cfg.data, scene, "val", dynamic=True, max_frames=1)
+    test = load_split(cfg.data, scene, "test", dynamic=True)
+    kind = SAMPLERS[cfg.sampler]
+    maps, map_seconds = {}, 0.0
+    if kind.weight_map is not None:
+        folder = paths.weightmap_dir(kind.weight_map, seed)
+        map_seconds = read_json(folder / "info.json")["map_seconds"]
+        maps = {name: np.load(folder / f"{name}.npy") for name in kind.arrays}
+    summary, results = finetune_run(
+        RunLayout.of("pretrain", model, seed).out, cfg.sampler, cfg.train, cfg.eval, cfg.steps, train, val, test,
+        layout.out, seed=seed, device=pick_device(), knobs=cfg.knobs, maps=maps, mse_map=cfg.mse_map,
+        log_dir=layout.logs, resume_dir=layout.resume, code_version=running_code_digest())
+    record = run_metrics(model, cfg.sampler, seed, summary, results, map_seconds)
+    write_json(record, paths.metrics_file("finetune", layout.run))
+    layout.drop_resume()
+    print(f"finetune {layout.run}: " + json.dumps({s: round(r["psnr"], 3) for s, r in results.items()}))
+    return record
