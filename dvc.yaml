@@ -833,14 +833,19 @@ stages:
       - nerfpipe/core/files.py
       - nerfpipe/core/params.py
       - nerfpipe/core/runtime.py
+      - nerfpipe/evaluation/claims.py
       - nerfpipe/evaluation/reference.py
       - nerfpipe/evaluation/verdicts.py
       - nerfpipe/image/metrics.py
       - nerfpipe/pipeline/cli.py
       - nerfpipe/pipeline/paths.py
       - nerfpipe/pipeline/report.py
+      - nerfpipe/reporting/claims.py
+      - nerfpipe/reporting/inputs.py
+      - nerfpipe/reporting/markdown.py
       - nerfpipe/reporting/overview.py
       - nerfpipe/reporting/report.py
+      - nerfpipe/reporting/sections.py
       - nerfpipe/reporting/style.py
       - nerfpipe/training/logs.py
       - reports/tables

@@ -52,14 +52,14 @@ class HalfClock:
         pass
 
 
-def apply_lever(name: str) -> None:
-    """bench.levers' code toggles, in this revision only (the code before them had none; imported here so that
-    an old checkout never imports bench.levers)."""
-    from bench.levers import LEVERS, set_code_toggles
+def lever_options(name: str) -> dict:
+    """bench.levers' code paths as trainer options (imported here so that an old checkout never imports
+    bench.levers)."""
+    from bench.levers import LEVERS, code_options
     pad, inplace, density_only, fraction, every_mult, batch_mult, threads, compiled, fused = LEVERS[name]
     if (fraction, every_mult, batch_mult, threads, compiled) != (1.0, 1, 1, None, False):
-        raise SystemExit(f"--lever {name!r}: only the code toggles (pad, ReLU, density-only, fused Adam) apply here")
-    set_code_toggles(pad, inplace, density_only, fused)
+        raise SystemExit(f"--lever {name!r}: only the code paths (pad, ReLU, density-only, fused Adam) apply here")
+    return code_options(pad, inplace, density_only, fused)
 
 
 def main() -> None:
@@ -75,8 +75,7 @@ def main() -> None:
     if not LEGO.is_dir():
         raise SystemExit(f"bench.lego_speed: {LEGO} not found (set NERFPIPE_SHARED to the folder holding datasets/)")
     configure_runtime()
-    if args.lever:
-        apply_lever(args.lever)
+    options = lever_options(args.lever) if args.lever else {}
     member = member_run(load_params("params.yaml"), "static", "nerf5d")
     load = dict(resolution=400, white_background=True, require_time=False, load_masks=False)
     train = load_scene(LEGO, "train", **load)
@@ -88,7 +87,7 @@ def main() -> None:
     clock = HalfClock(args.steps)
     out = Path(tempfile.mkdtemp(prefix="lego_speed_"))
     summary = train_nerf(member.field, cfg, train, val, out, seed=0, device=pick_device(), progress=False,
-                         hooks=(clock,))
+                         hooks=(clock,), **options)
     half = args.steps - args.steps // 2
     scores, _ = evaluate_run(out, test, pick_device(), precision=cfg.precision, chunk=cfg.chunk)
     row = {"code": args.code, "lever": args.lever, "steps": args.steps, "batch_rays": args.batch_rays,

@@ -3,9 +3,9 @@ step, rays per second, and test PSNR after the same number of steps (numerics ma
 Every (model, lever) trains in a fresh process, so no lever inherits another's compiled kernels; "before" also
 gets oneDNN's default kernel cache (1024), as the code before the levers had.
 
-Levers (see LEVERS): padded network batches (nerfpipe.render.batching), in-place ReLU (nerfpipe.mlp), grid
-updates through the density head only (nerfpipe.render.occupancy), torch's fused Adam (nerfpipe.runtime.make_adam;
-the planes field's millions of texels gain most), and the options tried and not kept: the grid
+Levers (see LEVERS): the code paths of nerfpipe.nerf.model.SpeedOptions (padded network batches, in-place ReLU,
+grid updates through the density head only) and torch's fused Adam (``fused_adam`` of the trainer; the planes
+field's millions of texels gain most), and the options tried and not kept: the grid
 re-estimating 1/4 of its cells per update, updating every 32 steps, 4096 rays per step for a quarter of the steps
 (learning rate x sqrt(4)), one thread, and `torch.compile` of the MLPs (inductor's C++ backend; where it cannot
 compile, the row records the error and the run goes on eagerly). ``ms_per_step`` is the whole run's mean
@@ -30,12 +30,11 @@ import torch
 from bench.profile_step import setup
 from bench.time_to_psnr import StepClock
 from nerfpipe.core.params import load_params
-from nerfpipe.core.runtime import configure_runtime, make_adam, pick_device
+from nerfpipe.core.runtime import configure_runtime, pick_device
 from nerfpipe.data.from_config import load_split
 from nerfpipe.evaluation.scoring import evaluate_run
 from nerfpipe.nerf import mlp
-from nerfpipe.nerf.render import batching, occupancy
-from nerfpipe.training import trainer
+from nerfpipe.nerf.model import SpeedOptions
 from nerfpipe.training.trainer import train_nerf
 
 ORIGINAL_FORWARD = mlp.MLP.forward
@@ -57,10 +56,10 @@ LEVERS = {
 }
 
 
-def set_code_toggles(pad: bool, inplace: bool, density_only: bool, fused: bool) -> None:
-    """The levers that are switches in the code (the rest change the run's config)."""
-    batching.ENABLED, mlp.INPLACE_RELU, occupancy.DENSITY_ONLY = pad, inplace, density_only
-    trainer.make_adam = make_adam if fused else (lambda parameters, lr: torch.optim.Adam(parameters, lr=lr))
+def code_options(pad: bool, inplace: bool, density_only: bool, fused: bool) -> dict:
+    """The trainer options of the levers that are code paths (the rest change the run's config)."""
+    return {"speed": SpeedOptions(pad_batches=pad, inplace_relu=inplace, density_only_updates=density_only),
+            "fused_adam": fused}
 
 
 def run(params, name: str, lever: str, steps: int, batch_rays: int | None = None) -> dict:
@@ -69,7 +68,7 @@ def run(params, name: str, lever: str, steps: int, batch_rays: int | None = None
     compile_error = None
     if compiled:                        # every MLP's forward through inductor; state_dict keys stay the same
         mlp.MLP.forward = torch.compile(ORIGINAL_FORWARD)
-    set_code_toggles(pad, inplace, density_only, fused)
+    options = code_options(pad, inplace, density_only, fused)
     member, scene = setup(params, name)
     field = dataclasses.replace(member.field, grid_update_fraction=fraction)
     rays = batch_rays or member.train.batch_rays
@@ -88,7 +87,7 @@ def run(params, name: str, lever: str, steps: int, batch_rays: int | None = None
         clock = StepClock((train_cfg.steps // 2, train_cfg.steps))
         out = Path(tempfile.mkdtemp(prefix="lever_"))
         return train_nerf(field, train_cfg, train, val, out, seed=0, device=device, progress=False,
-                          hooks=(clock,)), clock, out
+                          hooks=(clock,), **options), clock, out
 
     try:
         summary, clock, out = train_timed()

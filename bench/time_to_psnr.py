@@ -33,7 +33,7 @@ import numpy as np
 import yaml
 
 from bench.pipeline_time import machine_record
-from nerfpipe.config.nerf import TRAINING_GROUPS, NeRFTrainConfig, member_run
+from nerfpipe.config.nerf import NeRFTrainConfig, member_run
 from nerfpipe.core.params import load_params
 from nerfpipe.core.runtime import pick_device
 from nerfpipe.data.loader import load_scene
@@ -196,7 +196,6 @@ def main() -> None:
         ap.error("a scene is required (or --table)")
     folder, group, test_split, models = SCENES[args.scene]
     model_name = args.model or models[0]
-    g = TRAINING_GROUPS[group]
     params = load_params(REPO / "params.yaml")
     overrides = apply_overrides(params, args.set)
     member = member_run(params, group, model_name)

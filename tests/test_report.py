@@ -7,12 +7,16 @@ import pandas as pd
 
 from nerfpipe.evaluation.reference import TABLE1
 from nerfpipe.image.metrics import REPORT_PSNR_OFFSET_DB
-from nerfpipe.reporting.report import Inputs, build_report, memory_lines, memory_table, ratio_phrase
+from nerfpipe.config.report import ReportConfig
+from nerfpipe.reporting.inputs import Inputs
+from nerfpipe.reporting.markdown import ratio_phrase
+from nerfpipe.reporting.report import build_report
+from nerfpipe.reporting.sections import memory_lines, memory_table
 
 
 def _inputs(tmp_path) -> Inputs:
     inp = Inputs(tables=tmp_path / "tables", metrics=tmp_path / "metrics", logs=tmp_path / "logs",
-                 figures=tmp_path / "figures")
+                 figures=tmp_path / "figures", capacity=tmp_path / "capacity")
     inp.tables.mkdir(parents=True)
     return inp
 
@@ -129,7 +133,7 @@ def test_time_to_psnr_reads_only_the_logs_of_current_runs(tmp_path):
             (series / f"{key}.tsv").write_text(f"step\t{key}\n{rows}")
     _metric(inp, "static", "nerf5d-0", name="nerf5d", seed=0, train_seconds=20.0, psnr=16.0, psnr_min_view=15.0,
             worst_view=0, ssim=0.5, grid_fallbacks=0, final_val_opacity=0.3, field="nerf5d", point_sampler="occupancy")
-    text = build_report(inp, {}, psnr_levels=(15.0,))
+    text = build_report(inp, {}, ReportConfig(psnr_levels=(15.0,)))
     assert "| static: nerf5d | 20 s |" in text
     assert "static: gone" not in text
 
@@ -147,5 +151,5 @@ def test_memory_table_finds_each_groups_largest_peak_and_the_report_flags_the_bu
     assert table.loc["static", "peak_rss_mb"] == 2300.0 and table.loc["static", "run"] == "nerf5d-1"
     assert table.loc["static", "phase"] == "train" and table.loc["finetune", "phase"] == "run"
     assert table.loc["static", "runs"] == 2
-    text = "\n".join(memory_lines(Inputs(metrics=tmp_path)))
+    text = "\n".join(memory_lines(Inputs(tmp_path, tmp_path, tmp_path, tmp_path, tmp_path)))
     assert "2300 MB (static nerf5d-1), is over the 2048 MB budget" in text

@@ -1,4 +1,4 @@
-"""What the reproduced report says, as data: its Table 1 and its claims, with where each comes from.
+"""What the reproduced report measured, as data: its Table 1 (its claims are :mod:`.claims`).
 
 Source: "NeRF Project Report" (T. Sun, P. Wang, H. Ning, Peking University), ``../shared/seed/000_6ad12731723acd75.txt``
 beside the checkout. Its Table 1 PSNRs use 10 log10(255^2 / MSE) on [0, 1] images, 48.13 dB above the standard
@@ -40,28 +40,3 @@ TABLE1 = {
 }
 TABLE1_NO_PE_DROP_DB = 7.35       # "The removal of positional embedding has the most significant effect, with a drop
                                   # of 7.35 in PSNR" (Sec. 2)
-
-
-@dataclass(frozen=True)
-class Claim:
-    section: str
-    quote: str
-
-
-CLAIMS = {
-    "2d_capacity": Claim("Sec. 2", "With more layers, more dimensions, larger frequency and with positional "
-                                   "embedding, we obtain better results."),
-    "2d_no_pe": Claim("Sec. 2", "The removal of positional embedding has the most significant effect, with a drop "
-                                "of 7.35 in PSNR."),
-    "static_pe": Claim("Sec. 3.2", "if the 3D coordinates are directly used ... without using high-frequency "
-                                   "positional encoding, the rendered view will be too smooth and lose many detailed "
-                                   "geometric structures and textures"),
-    "static_dirs": Claim("Sec. 3.2", "using or not using the viewing direction as an additional input makes no "
-                                     "significant difference when there is no specular reflection."),
-    "dynamic": Claim("Sec. 4.2", "Time-NeRF performs better than D-NeRF in PSNR and SSIM."),
-    "mse_psnr": Claim("Sec. 5", "Our method performs worse than anchor method in terms of PSNR."),
-    "mse_detail": Claim("Sec. 5", "Our method shows better perspective quality, especially for details."),
-    "delta_psnr": Claim("Sec. 6.3", "our method shows 0.2 improvement in PSNR and steady increasement in SSIM"),
-    "delta_sharper": Claim("Sec. 6.3", "we could see our method obtain better details in shovel part which is also "
-                                       "the moving part"),
-}

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from nerfpipe.config.report import ReportConfig
 from nerfpipe.pipeline import paths
-from nerfpipe.reporting.report import Inputs, build_report, data_summary
+from nerfpipe.reporting.inputs import Inputs
+from nerfpipe.reporting.report import build_report, data_summary
 
 
 def report_inputs() -> Inputs:
@@ -15,7 +16,7 @@ def report_inputs() -> Inputs:
 def write_report(cfg: ReportConfig) -> None:
     summary = data_summary(paths.IMAGE_INFO, paths.scene_dir("static") / paths.SCENE_INFO,
                            paths.scene_dir("dynamic") / paths.SCENE_INFO)
-    text = build_report(report_inputs(), summary, psnr_levels=cfg.psnr_levels, dpi=cfg.dpi, width=cfg.figure_width)
+    text = build_report(report_inputs(), summary, cfg)
     paths.REPORT.parent.mkdir(parents=True, exist_ok=True)
     paths.REPORT.write_text(text)
     print(f"wrote {paths.REPORT}")
