@@ -1,6 +1,6 @@
 """One Adam step on the default field's parameters (4x128, PE 10/4) and on a lego-sized ``planes`` field (64/128/256
 texels, 16 channels): the per-tensor loop (torch's default), `foreach` and `fused` (one kernel per tensor, what
-nerfpipe.runtime.make_adam picks), in ms on this machine. Asserts nothing.
+nerfpipe.core.runtime.make_adam picks), in ms on this machine. Asserts nothing.
 
     python -m bench.adam_step [--steps 500]
 """

@@ -1,6 +1,6 @@
 """Peak resident memory of rendering the static scene's validation views at the default chunk with a fresh
 nerf5d_nope, whose occupancy grid starts full (every one of the 96 samples per ray is queried, as after a collapse),
-with the renderer's bounded query slices (nerfpipe.render.batching.MAX_QUERY_ROWS) and without them. Each case runs
+with the renderer's bounded query slices (nerfpipe.nerf.render.batching.MAX_QUERY_ROWS) and without them. Each case runs
 in its own process, since peak RSS only grows. Needs data/scenes/static (`dvc repro make_static_scene`).
 
     python -m bench.render_memory [--views 2]

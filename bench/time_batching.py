@@ -2,7 +2,7 @@
 
     python -m bench.time_batching [--models tnerf dnerf] [--steps N] [--out bench_time_batching.json]
 
-Trains each model of params.yaml's `pretrain.models` twice on data/scenes/dynamic (run `dvc repro make_dynamic_scene`
+Trains each model of params.yaml's `pretrain.models` twice on data/scenes/dynamic (run `dvc repro make_scene@dynamic`
 first), with `pretrain.train` as it is except `one_time_per_batch`, in a temporary folder, and prints test PSNR/SSIM
 on whole frames and on moving/static pixels. Asserts nothing.
 """
@@ -35,7 +35,7 @@ def main() -> None:
     names = member_names("pretrain.models", params)
     data_cfg = load_section(SceneLoadConfig, "data.dynamic", params, keys=EVAL_LOAD_KEYS)
     if not Path(args.scene).is_dir():
-        raise SystemExit(f"{args.scene}: no scene; run `dvc repro make_dynamic_scene` first")
+        raise SystemExit(f"{args.scene}: no scene; run `dvc repro make_scene@dynamic` first")
     models = args.models or list(names)
     unknown = [m for m in models if m not in names]
     if unknown:

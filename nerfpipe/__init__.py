@@ -1,8 +1,8 @@
 """nerfpipe: a reproducible DVC pipeline for a NeRF research report.
 
 Importing nerfpipe before torch fixes MKL/OpenMP to a static thread team and MKL to one code path (see
-:mod:`nerfpipe.runtime`), and gives oneDNN room for the kernels of every padded batch size
-(:mod:`nerfpipe.render.batching`). MKL reads these when torch loads it, so they are set here; a value already in
+:mod:`nerfpipe.core.env`), and gives oneDNN room for the kernels of every padded batch size
+(:mod:`nerfpipe.nerf.render.batching`). MKL reads these when torch loads it, so they are set here; a value already in
 the environment wins (``MKL_CBWR=AUTO`` gives back MKL's own choice of path)."""
 import os as _os
 

@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import argparse
 
-from nerfpipe.config.finetune import FINETUNE_SAMPLERS, EvalFinetuneConfig, eval_steps
+from nerfpipe.config.finetune import EvalFinetuneConfig, eval_steps
 from nerfpipe.config.scenes import EVAL_LOAD_KEYS, SceneLoadConfig
 from nerfpipe.core.params import load_list, load_section, section
+from nerfpipe.nerf.pixel_samplers import SAMPLERS
 from nerfpipe.pipeline.cli import stage_main
 from nerfpipe.pipeline.evaluate import FinetuneEval, evaluate_finetune
 
@@ -18,7 +19,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def configure(params, args) -> FinetuneEval:
-    runs = tuple((m, s) for s in FINETUNE_SAMPLERS
+    runs = tuple((m, s) for s in SAMPLERS
                  for m in load_list(f"finetune.{s}.models", params, str, allow_empty=True))
     steps = eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
     return FinetuneEval(runs, load_list("finetune.seeds", params), steps,

@@ -5,14 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from nerfpipe.config.finetune import (
-    FINETUNE_SAMPLERS,
-    FinetuneEvalConfig,
-    FinetuneTrainConfig,
-    MSEMapConfig,
-    eval_steps,
-    sampler_knobs,
-)
+from nerfpipe.config.finetune import FinetuneEvalConfig, FinetuneTrainConfig, MSEMapConfig, eval_steps, sampler_knobs
 from nerfpipe.config.scenes import EVAL_LOAD_KEYS, SceneLoadConfig
 from nerfpipe.core.params import load_list, load_section, section
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
@@ -22,7 +15,7 @@ from nerfpipe.pipeline.finetune import FinetuneRun, finetune_member
 
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--sampler", required=True, choices=FINETUNE_SAMPLERS)
+    ap.add_argument("--sampler", required=True, choices=list(SAMPLERS))
     ap.add_argument("--model", required=True, help="a key of pretrain.models")
     ap.add_argument("--seed", type=int, required=True, help="the seed of the pretrained run and of this run")
     return ap

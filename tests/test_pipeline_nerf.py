@@ -65,14 +65,14 @@ def test_nerf_pipeline_resume_granular_params_and_cache(tmp_path, tiny_run):
     assert "psnr_moving" in (repo / "reports/tables/pretrain.csv").read_text().splitlines()[0]
 
     # the test split is read by the evaluation only: editing it retrains nothing
-    scene_hash = lock_hash(repo, "make_dynamic_scene", "data/scenes/dynamic")
+    scene_hash = lock_hash(repo, "make_scene@dynamic", "data/scenes/dynamic")
     edit_params(repo, lambda p: p["data"]["dynamic"].update(test_split="val"))
-    assert stale_stages(repo, "eval_static", "eval_pretrain") == {"make_dynamic_scene", "eval_pretrain"}
+    assert stale_stages(repo, "eval_static", "eval_pretrain") == {"make_scene@dynamic", "eval_pretrain"}
     rerun = dvc(repo, "repro", "eval_static", "eval_pretrain")
-    assert set(ran_stages(rerun.stdout)) == {"make_dynamic_scene", "eval_pretrain"}
-    assert lock_hash(repo, "make_dynamic_scene", "data/scenes/dynamic") == scene_hash
+    assert set(ran_stages(rerun.stdout)) == {"make_scene@dynamic", "eval_pretrain"}
+    assert lock_hash(repo, "make_scene@dynamic", "data/scenes/dynamic") == scene_hash
     # a forced rerun of a scene stage writes the same bytes: nothing downstream becomes stale
-    dvc(repo, "repro", "-f", "-s", "make_static_scene")
+    dvc(repo, "repro", "-f", "-s", "make_scene@static")
     assert stale_stages(repo, "eval_static") == set()
 
     # capacity_choice reads which members are `model: auto`: it reruns (seconds), its member files do not change

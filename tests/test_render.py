@@ -296,3 +296,27 @@ def test_volume_render_shape_mismatch_is_rejected():
     with pytest.raises(TypeError, match="sigma: expected a floating-point tensor"):
         volume_render(torch.zeros(2, 4, dtype=torch.long), torch.zeros(2, 4, 3), torch.zeros(2, 4),
                       torch.ones(2, 3), white_background=False)
+
+
+def test_speed_options_change_the_code_path_not_the_result():
+    # nerfpipe.nerf.model.SpeedOptions: padded batches, in-place ReLU, density-only grid updates; chosen at build time
+    from nerfpipe.config.nerf import FieldConfig
+    from nerfpipe.nerf.model import SpeedOptions, build_model
+    cfg = FieldConfig(field="dnerf", depth=2, width=16, skips=(), time_freqs=4, deform_depth=2, deform_width=16,
+                      deform_skips=(), deform_l1=0.0, deform_head_init="uniform", point_sampler="occupancy",
+                      n_coarse=24, grid_resolution=8)
+    outs = []
+    for speed in (SpeedOptions(), SpeedOptions(pad_batches=False, inplace_relu=False, density_only_updates=False)):
+        torch.manual_seed(0)
+        model = build_model(cfg, torch.device("cpu"), speed)
+        gen = torch.Generator().manual_seed(1)
+        model.grid.update(model.density_fn(gen), gen)
+        o = torch.tensor([[0.0, -3.0, 0.2]]).repeat(40, 1)
+        d = torch.nn.functional.normalize(torch.randn(40, 3, generator=torch.Generator().manual_seed(2)) * 0.2
+                                          + torch.tensor([0.0, 1.0, 0.0]), dim=-1)
+        out = model.render_rays(o, d, near=0.5, far=6.0, times=torch.full((40, 1), 0.3), perturb=False,
+                                white_background=True, precision="fp32")
+        outs.append((model.grid.occupied_fraction, out["coarse"]["rgb"], out["coarse"]["samples_per_ray"]))
+    (frac_a, rgb_a, n_a), (frac_b, rgb_b, n_b) = outs
+    assert frac_a == frac_b and torch.equal(n_a, n_b) and n_a.sum() > 0
+    assert torch.allclose(rgb_a, rgb_b, atol=1e-6)

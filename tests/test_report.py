@@ -5,9 +5,9 @@ import json
 import imageio.v3 as iio
 import pandas as pd
 
+from nerfpipe.config.report import ReportConfig
 from nerfpipe.evaluation.reference import TABLE1
 from nerfpipe.image.metrics import REPORT_PSNR_OFFSET_DB
-from nerfpipe.config.report import ReportConfig
 from nerfpipe.reporting.inputs import Inputs
 from nerfpipe.reporting.markdown import ratio_phrase
 from nerfpipe.reporting.report import build_report

@@ -3,12 +3,12 @@ render's background, determinism, and PE beating raw inputs on a tiny procedural
 import math
 import shutil
 
-import nerfpipe.training.trainer as train_mod
 import numpy as np
 import pandas as pd
 import pytest
 import torch
 
+import nerfpipe.training.trainer as train_mod
 from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig
 from nerfpipe.data.loader import load_scene
 from nerfpipe.data.models import load_model

@@ -9,12 +9,10 @@ from typing import Literal
 
 from nerfpipe.config.nerf import check_crop
 from nerfpipe.core.params import ConfigError, Precision, spec
-from nerfpipe.image.metrics import PERCEPTUAL
+from nerfpipe.image.metrics import perceptual_names
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
 
 ThresholdMethod = Literal["otsu", "quantile", "absolute"]
-FINETUNE_SAMPLERS = tuple(SAMPLERS)      # the pixel-sampler registry (nerfpipe.nerf.pixel_samplers) lists them
-GUIDED_SAMPLERS = tuple(name for name, kind in SAMPLERS.items() if kind.weight_map is not None)
 
 
 @dataclass(frozen=True)
@@ -110,7 +108,7 @@ class EvalFinetuneConfig:
     (figures and ``*_moving`` metrics; centred on the frame where the scene has no motion masks)."""
     frame: int = spec(0, lo=0)
     crop: int = spec(48, lo=8, hi=4096)
-    perceptual: tuple[str, ...] = spec((), choices=PERCEPTUAL)
+    perceptual: tuple[str, ...] = spec((), choices=perceptual_names)
 
     def validate(self, path: str) -> None:
         check_crop(self.perceptual, self.crop, path)

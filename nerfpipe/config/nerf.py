@@ -8,11 +8,9 @@ from typing import Literal, Mapping
 
 from nerfpipe.config.scenes import EVAL_LOAD_KEYS, TRAIN_LOAD_KEYS, SceneLoadConfig
 from nerfpipe.core.params import ConfigError, Precision, build, load_list, load_section, member_names, section, spec
-from nerfpipe.image.metrics import METRICS, PERCEPTUAL
+from nerfpipe.image.metrics import METRICS, perceptual_names
 from nerfpipe.nerf.fields import FIELDS, field_kinds
 
-STATIC_FIELDS = field_kinds("static")      # the field registry (nerfpipe.nerf.fields) says which kinds exist
-DYNAMIC_FIELDS = field_kinds("dynamic")
 PointSampler = Literal["hierarchical", "occupancy"]
 # dnerf's deformation head: "uniform" is torch's default Linear init (as the official D-NeRF code), so at the start
 # every frame sees the canonical field through a different random warp; "zero" starts it at dx = 0 for every t (a
@@ -36,7 +34,7 @@ class FieldConfig:
     """One NeRF model: the field (network) and how points are sampled along its rays. The report's 5D NeRF is
     ``depth: 8, width: 256, skips: [4], xyz_freqs: 10, dir_freqs: 4, point_sampler: hierarchical, n_coarse: 64,
     n_fine: 128, fine_network: true``. Keys defaulting to None do not apply to every field kind."""
-    field: str = spec("nerf5d", choices=tuple(FIELDS))
+    field: str = spec("nerf5d", choices=lambda: tuple(FIELDS))     # the field registry (nerfpipe.nerf.fields)
     depth: int = spec(8, lo=1, hi=16)
     width: int = spec(256, lo=4, hi=2048)
     skips: tuple[int, ...] = spec((4,), lo=0, hi=15)   # the input joins the output of these layers (NeRF: 4)
@@ -133,17 +131,17 @@ class EvalConfig:
     max_views: int = spec(0, lo=0)                # 0 = every test view
     gif_frames: int = spec(24, lo=0, hi=360)      # turntable / time-sweep GIF frames; 0 = none
     gif_resolution: int = spec(100, lo=8, hi=800)
-    perceptual: tuple[str, ...] = spec((), choices=PERCEPTUAL)   # beside PSNR / SSIM (the metric registry's)
+    perceptual: tuple[str, ...] = spec((), choices=perceptual_names)   # beside PSNR / SSIM (the metric registry's)
     crop: int = spec(48, lo=8, hi=4096)           # side of the square around the moving pixels for *_moving
 
     def validate(self, path: str) -> None:
         check_crop(self.perceptual, self.crop, path)
 
 
-def check_field_family(cfg: FieldConfig, allowed: tuple[str, ...], key_path: str) -> None:
-    if cfg.field not in allowed:
+def check_field_family(cfg: FieldConfig, family: str, key_path: str) -> None:
+    if FIELDS[cfg.field].family != family:
         raise ConfigError(f"{key_path}.field: {cfg.field!r} does not fit this stage; allowed here: "
-                          + ", ".join(repr(a) for a in allowed))
+                          + ", ".join(repr(a) for a in field_kinds(family)))
 
 
 @dataclass(frozen=True)
@@ -167,22 +165,22 @@ class GroupEval:
 @dataclass(frozen=True)
 class TrainingGroup:
     """A scene group: its training stage and where that lists its members, its data section, its evaluation stage
-    and metrics group, and the field kinds it allows."""
+    and metrics group, and the family of field kinds it allows."""
     stage: str
     members: str
     data_key: str
     eval_key: str
     metrics: str
-    families: tuple[str, ...]
+    family: str           # the field registry's family of its members' kinds
 
     def member_key(self, name: str) -> str:
         return f"{self.stage}.{self.members}.{name}"
 
 
 TRAINING_GROUPS = {"static": TrainingGroup("train_static", "variants", "data.static", "eval_static", "static",
-                                           STATIC_FIELDS),
+                                           "static"),
                    "dynamic": TrainingGroup("pretrain", "models", "data.dynamic", "eval_pretrain", "pretrain",
-                                            DYNAMIC_FIELDS)}
+                                            "dynamic")}
 # Both groups start from these sections; a group's own `train` and `defaults` win, and a member's keys over those.
 SHARED_TRAIN, SHARED_FIELD = "nerf.train", "nerf.field"
 
@@ -210,7 +208,7 @@ def member_run(params, group: str, name: str) -> MemberRun:
         field = None
     else:
         field = load_section(FieldConfig, key, params, defaults=field_layers(group))
-        check_field_family(field, g.families, key)
+        check_field_family(field, g.family, key)
     return MemberRun(field, group_train(params, group),
                      load_section(SceneLoadConfig, g.data_key, params, keys=TRAIN_LOAD_KEYS))
 
@@ -247,7 +245,7 @@ def candidate_field(params: Mapping, group: str, candidate: str) -> FieldConfig:
                           f"remove it")
     layers = [section(params, k) for k in field_layers(group)]
     field = build(FieldConfig, {k: v for layer in (*layers, base, over) for k, v in layer.items()}, key, strict=True)
-    check_field_family(field, g.families, key)
+    check_field_family(field, g.family, key)
     return field
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 from typing import Mapping
 
 from nerfpipe.config.finetune import (
-    FINETUNE_SAMPLERS,
     DeltaMapConfig,
     EvalFinetuneConfig,
     FinetuneEvalConfig,
@@ -67,8 +66,8 @@ def check_all(params: Mapping) -> list[str]:
     _only(params, "train_static", ("seeds", "train", "defaults", "variants"))
     _only(params, "pretrain", ("seeds", "train", "defaults", "models"))
     _only(params, "weightmaps", ("mse", "delta"))
-    _only(params, "finetune", ("seeds", "eval_at", "train", "eval", *FINETUNE_SAMPLERS))
-    for sampler in FINETUNE_SAMPLERS:
+    _only(params, "finetune", ("seeds", "eval_at", "train", "eval", *SAMPLERS))
+    for sampler in SAMPLERS:
         _only(params, f"finetune.{sampler}", ("models", *sampler_knobs(sampler)))
     _only(params, "stability", ("steps", "seed", "collapse_opacity", "stall_db", "lr_scales", "static", "dynamic"))
     load_section(ImageDataConfig, "data", params, keys=("image", "image_size"))
@@ -102,7 +101,7 @@ def check_all(params: Mapping) -> list[str]:
     eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
     load_section(FinetuneTrainConfig, "finetune.train", params)
     load_section(FinetuneEvalConfig, "finetune.eval", params)
-    for sampler in FINETUNE_SAMPLERS:
+    for sampler in SAMPLERS:
         models = load_list(f"finetune.{sampler}.models", params, str, allow_empty=True)
         _subset(models, pretrained, f"finetune.{sampler}.models", "a pretrained model (pretrain.models)")
         load_section(SAMPLERS[sampler].knobs, f"finetune.{sampler}", params, keys=sampler_knobs(sampler))

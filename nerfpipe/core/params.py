@@ -33,7 +33,7 @@ class ConfigError(UserError, ValueError):
 def spec(default: Any = dataclasses.MISSING, *, lo: float | None = None, hi: float | None = None,
          lo_open: bool = False, choices: tuple | None = None, default_factory: Any = dataclasses.MISSING):
     """A dataclass field with a range (``lo <= v <= hi``, or ``lo < v`` if ``lo_open``) or a set of choices (for a
-    list, of each of its items)."""
+    list, of each of its items; a callable gives them when a config is built, so a registry read there may grow)."""
     meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices}
     if default_factory is not dataclasses.MISSING:
         return field(default_factory=default_factory, metadata=meta)
@@ -125,6 +125,8 @@ def _check_range(value: Any, meta: Mapping, path: str) -> None:
     lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
     if value is None:
         return
+    if callable(choices):
+        choices = tuple(choices())
     if choices is not None:
         for item_path, item in ([(f"{path}[{i}]", v) for i, v in enumerate(value)] if isinstance(value, tuple)
                                 else [(path, value)]):

@@ -15,7 +15,7 @@ from functools import lru_cache
 from pathlib import Path
 
 PACKAGE = "nerfpipe"
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]      # nerfpipe/core/provenance.py -> the checkout
 
 
 def module_file(name: str, root: Path = REPO_ROOT) -> Path | None:
@@ -105,5 +105,5 @@ def running_code_digest() -> str:
     main = sys.modules.get("__main__")
     entry = getattr(main, "__file__", None)
     if entry is None:
-        return code_digest(Path(__file__).with_name("train.py"))
+        return code_digest(REPO_ROOT / PACKAGE / "training" / "trainer.py")
     return code_digest(entry)

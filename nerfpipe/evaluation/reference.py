@@ -2,7 +2,7 @@
 
 Source: "NeRF Project Report" (T. Sun, P. Wang, H. Ning, Peking University), ``../shared/seed/000_6ad12731723acd75.txt``
 beside the checkout. Its Table 1 PSNRs use 10 log10(255^2 / MSE) on [0, 1] images, 48.13 dB above the standard
-PSNR (``nerfpipe.metrics.REPORT_PSNR_OFFSET_DB``).
+PSNR (``nerfpipe.image.metrics.REPORT_PSNR_OFFSET_DB``).
 """
 from __future__ import annotations
 

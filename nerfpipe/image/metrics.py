@@ -188,7 +188,12 @@ METRICS: dict[str, Metric] = {m.name: m for m in (
     Metric("vif", vif, floor=0.005, digits=4, min_size=VIF_MIN_SIZE, perceptual=True),
     Metric("detail", detail, floor=0.02, digits=3, min_size=3, perceptual=True),
 )}
-PERCEPTUAL = tuple(name for name, m in METRICS.items() if m.perceptual)
+def perceptual_names() -> tuple[str, ...]:
+    """The perceptual metrics of the registry (read when called, so an entry added later counts)."""
+    return tuple(name for name, m in METRICS.items() if m.perceptual)
+
+
+PERCEPTUAL = perceptual_names()           # as registered by this module (default arguments, tests)
 PERCEPTUAL_FUNCTIONS = {name: METRICS[name].score for name in PERCEPTUAL}
 
 
@@ -220,13 +225,13 @@ def moving_crop(mask: np.ndarray | None, height: int, width: int, side: int) -> 
 def perceptual(pred, target, names=PERCEPTUAL, *, mask=None, crop: tuple[int, int, int, int] | None = None) -> dict:
     """The metrics ``names`` on the whole image and, with ``mask`` (the moving pixels) and ``crop`` (top, left,
     bottom, right around them), ``<name>_moving``: window-based metrics on the crop, ``detail`` on the mask."""
-    unknown = [n for n in names if n not in PERCEPTUAL_FUNCTIONS]
+    unknown = [n for n in names if n not in perceptual_names()]
     if unknown:
-        raise ValueError(f"unknown perceptual metrics {unknown}; allowed: {', '.join(PERCEPTUAL)}")
-    out = {n: PERCEPTUAL_FUNCTIONS[n](pred, target) for n in names}
+        raise ValueError(f"unknown perceptual metrics {unknown}; allowed: {', '.join(perceptual_names())}")
+    out = {n: METRICS[n].score(pred, target) for n in names}
     if mask is not None and crop is not None and np.asarray(mask).any():
         top, left, bottom, right = crop
         p, t = np.asarray(pred)[top:bottom, left:right], np.asarray(target)[top:bottom, left:right]
         for n in names:
-            out[f"{n}_moving"] = detail(pred, target, mask) if n == "detail" else PERCEPTUAL_FUNCTIONS[n](p, t)
+            out[f"{n}_moving"] = detail(pred, target, mask) if n == "detail" else METRICS[n].score(p, t)
     return out

@@ -25,8 +25,7 @@ from nerfpipe.reporting import figures
 from nerfpipe.reporting import finetune as finetune_figures
 
 # Columns of the static / pretrain tables: mean (and _std over seeds) of the scores, mean of the costs.
-SCORE_KEYS = ("psnr", "ssim", "psnr_min_view", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static",
-              *(f"{m}{part}" for m in metrics.PERCEPTUAL for part in ("", "_moving")))
+SCORE_KEYS = ("psnr", "ssim", "psnr_min_view", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static")
 COST_KEYS = ("train_seconds", "ms_per_step", "samples_per_ray", "render_seconds_per_view", "train_peak_rss_mb",
              "eval_peak_rss_mb",
              "grid_fallbacks", "final_val_opacity")
@@ -60,7 +59,8 @@ def evaluate_group(group: str, cfg: GroupEval) -> dict:
                 worst[name] = (res["psnr_min_view"], f"seed {seed}, view {k}", views["rgb"][k], test.images[k])
             extra = "".join(f", {k} {res[k]:.2f}" for k in ("psnr_moving", "psnr_static") if k in res)
             print(f"{g.metrics}/{layout.run}: PSNR {res['psnr']:.3f} dB, SSIM {res['ssim']:.4f}{extra}")
-    table = seed_table(results, SCORE_KEYS, COST_KEYS, FIRST_KEYS)
+    perceptual = tuple(f"{m}{part}" for m in metrics.perceptual_names() for part in ("", "_moving"))
+    table = seed_table(results, (*SCORE_KEYS, *perceptual), COST_KEYS, FIRST_KEYS)
     table = table.dropna(axis=1, how="all")
     out = paths.table_file(g.metrics)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -2,8 +2,8 @@
 is checked against params.yaml's rules, queued with ``dvc exp run --queue``, run with ``dvc exp run --run-all -j N``,
 and its metrics tabulated from ``dvc exp show --json`` into ``reports/tables/sweep_<name>.csv``.
 
-    python -m nerfpipe.sweeps <name> [--jobs N]      # or: make sweep NAME=<name> JOBS=N
-    python -m nerfpipe.sweeps <name> --collect-only  # tabulate experiments already run
+    python -m nerfpipe.pipeline.sweeps <name> [--jobs N]      # or: make sweep NAME=<name> JOBS=N
+    python -m nerfpipe.pipeline.sweeps <name> --collect-only  # tabulate experiments already run
 """
 from __future__ import annotations
 
@@ -151,7 +151,7 @@ def collect(sweep: Sweep) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m nerfpipe.sweeps", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m nerfpipe.pipeline.sweeps", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("name", help="a sweep of sweeps.yaml")
     ap.add_argument("--jobs", "-j", type=int, default=1, help="queue workers (each trains with its own threads)")

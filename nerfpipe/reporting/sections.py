@@ -16,7 +16,7 @@ from nerfpipe.core.files import read_json
 from nerfpipe.evaluation import verdicts
 from nerfpipe.evaluation.claims import CLAIMS, paired
 from nerfpipe.evaluation.reference import SOURCE, TABLE1, TABLE1_NO_PE_DROP_DB
-from nerfpipe.image.metrics import METRICS, PERCEPTUAL, REPORT_PSNR_OFFSET_DB
+from nerfpipe.image.metrics import METRICS, REPORT_PSNR_OFFSET_DB, perceptual_names
 from nerfpipe.reporting import overview
 from nerfpipe.reporting.claims import quote, render_claim
 from nerfpipe.reporting.inputs import Inputs
@@ -71,7 +71,7 @@ def static_section(inp: Inputs) -> list[str]:
     if t is None:
         return ["_Static NeRF table not found._", ""]
     runs = inp.runs("static")
-    perceptual = [c for c in PERCEPTUAL if c in t]
+    perceptual = [c for c in perceptual_names() if c in t]
     out = [markdown_table(t, ["name", "field", "point_sampler", "seeds", "psnr", "ssim", *perceptual,
                               "psnr_min_view", "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray",
                               "render_seconds_per_view"],
@@ -140,7 +140,7 @@ def dynamic_section(inp: Inputs) -> list[str]:
     if t is None:
         return ["_Dynamic pretrain table not found._", ""]
     runs = inp.runs("pretrain")
-    perceptual = [c for c in PERCEPTUAL if c in t]
+    perceptual = [c for c in perceptual_names() if c in t]
     out = ["Moving and static pixels come from the procedural scene's ground-truth motion masks.", "",
            markdown_table(t, ["name", "field", "seeds", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving",
                               *perceptual, "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray"],
@@ -193,7 +193,7 @@ def finetune_section(inp: Inputs) -> list[str]:
     if t is None:
         return ["_Fine-tuning table not found._", ""]
     runs = _ft_runs(inp)
-    perceptual = [c for m in PERCEPTUAL for c in (m, f"{m}_moving") if c in t]
+    perceptual = [c for m in perceptual_names() for c in (m, f"{m}_moving") if c in t]
     out = ["Every run continues the pretrained model of its seed (weights, optimiser state, occupancy grid and step) "
            "with the same rays per step, learning-rate schedule and evaluation frames; only the pixel sampler "
            "differs. `*_vs_uniform` is the paired difference to the uniform run of the same model and seed.", "",

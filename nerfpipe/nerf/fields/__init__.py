@@ -67,12 +67,14 @@ def _dnerf(**kw) -> nn.Module:
 class FieldKind:
     """One field kind: its name in params (``field: <name>``), the training group it fits, how to build it, and
     which config keys it reads (``knobs``: config key -> constructor argument). A key that only some kinds read and
-    that defaults to None in the config must be given exactly for the kinds that list it."""
+    that defaults to None in the config must be given exactly for the kinds that list it. ``options``: the code
+    paths of :class:`nerfpipe.nerf.model.SpeedOptions` its constructor takes (``inplace_relu``)."""
     name: str
     family: Family
     construct: Callable[..., nn.Module]
     knobs: Mapping[str, str]
     summary: str
+    options: tuple[str, ...] = ()     # the speed options (nerf.model.SpeedOptions) its constructor takes
 
     def kwargs(self, cfg: Any) -> dict:
         """Constructor arguments from a config object (attributes named as the knobs); None means "not given"."""
@@ -85,24 +87,25 @@ class FieldKind:
 
 
 _MLP = {"depth": "depth", "width": "width", "skips": "skips"}
+_RELU = ("inplace_relu",)
 _DEFORM = {k: k for k in ("time_freqs", "deform_depth", "deform_width", "deform_skips", "deform_l1",
                           "deform_head_init")}
 FIELDS: dict[str, FieldKind] = {k.name: k for k in (
     FieldKind("nerf5d", "static", _nerf(), {**_MLP, "xyz_freqs": "xyz_freqs", "dir_freqs": "dir_freqs"},
-              "NeRF: PE(x) trunk, PE(d) colour branch"),
+              "NeRF: PE(x) trunk, PE(d) colour branch", _RELU),
     FieldKind("nerf3d", "static", _nerf(use_directions=False), {**_MLP, "xyz_freqs": "xyz_freqs"},
-              "NeRF without view directions"),
+              "NeRF without view directions", _RELU),
     FieldKind("nerf5d_nope", "static", _nerf(xyz_freqs=None, dir_freqs=None), dict(_MLP),
-              "NeRF on raw x and d, no positional encoding"),
+              "NeRF on raw x and d, no positional encoding", _RELU),
     FieldKind("planes", "static", TriPlaneField,
               {"plane_resolutions": "resolutions", "plane_channels": "channels", "depth": "depth", "width": "width",
                "dir_freqs": "dir_freqs", "scene_bound": "bound"},
-              "K-Planes-style xy/xz/yz feature planes and small MLPs (beyond the report)"),
+              "K-Planes-style xy/xz/yz feature planes and small MLPs (beyond the report)", _RELU),
     FieldKind("tnerf", "dynamic", _nerf(time_freqs=TNERF_TIME_FREQS),
               {**_MLP, "xyz_freqs": "xyz_freqs", "dir_freqs": "dir_freqs", "time_freqs": "time_freqs"},
-              "T-NeRF: NeRF with PE(t) as an extra trunk input"),
+              "T-NeRF: NeRF with PE(t) as an extra trunk input", _RELU),
     FieldKind("dnerf", "dynamic", _dnerf, {**_MLP, "xyz_freqs": "xyz_freqs", "dir_freqs": "dir_freqs", **_DEFORM},
-              "D-NeRF: a deformation MLP (x, t) -> dx into a static canonical NeRF"),
+              "D-NeRF: a deformation MLP (x, t) -> dx into a static canonical NeRF", _RELU),
 )}
 
 
@@ -122,9 +125,10 @@ def make_field(kind: str, **kw) -> nn.Module:
 
 
 def field_from_config(cfg: Any, **options) -> nn.Module:
-    """The field of a config object (``cfg.field`` and the knobs its kind reads); ``options`` are code paths that do
-    not change results (``inplace_relu``)."""
-    return make_field(cfg.field, **FIELDS[cfg.field].kwargs(cfg), **options)
+    """The field of a config object (``cfg.field`` and the knobs its kind reads); ``options``: code paths that do
+    not change results, passed to the kinds that take them."""
+    kind = FIELDS[cfg.field]
+    return make_field(cfg.field, **kind.kwargs(cfg), **{k: v for k, v in options.items() if k in kind.options})
 
 
 __all__ = ["DNeRFField", "FIELDS", "FieldKind", "NeRFField", "TNERF_TIME_FREQS", "TriPlaneField", "field_from_config",

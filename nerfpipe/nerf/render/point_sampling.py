@@ -1,5 +1,5 @@
 """Point sampling along rays: stratified samples over [near, far] and NeRF's hierarchical (inverse-CDF) importance
-samples. (Which pixels a batch trains on is :mod:`nerfpipe.pixel_sampler`; the occupancy grid is :mod:`.occupancy`.)"""
+samples. (Which pixels a batch trains on is :mod:`nerfpipe.nerf.pixel_samplers`; the occupancy grid is :mod:`.occupancy`.)"""
 from __future__ import annotations
 
 import torch

@@ -15,7 +15,7 @@ from nerfpipe.nerf.render.volume import volume_render
 
 
 class Field(Protocol):
-    """What the renderer needs from a network (see ``nerfpipe.fields``)."""
+    """What the renderer needs from a network (see ``nerfpipe.nerf.fields``)."""
     uses_directions: bool
     uses_time: bool
 
