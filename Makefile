@@ -43,12 +43,9 @@ sweep: setup
 # 100k / 140k / 190k (finetune.eval_at: multiples of the pretraining steps). The capacity candidates shallower than
 # the skip drop it.
 REPORT_SCALE := \
-	-S 'train_static.defaults.depth=8' -S 'train_static.defaults.width=256' -S 'train_static.defaults.skips=[4]' \
-	-S 'train_static.defaults.point_sampler=hierarchical' -S 'train_static.defaults.n_coarse=64' \
-	-S 'train_static.defaults.n_fine=128' -S 'train_static.defaults.fine_network=true' \
-	-S 'pretrain.defaults.depth=8' -S 'pretrain.defaults.width=256' -S 'pretrain.defaults.skips=[4]' \
-	-S 'pretrain.defaults.point_sampler=hierarchical' -S 'pretrain.defaults.n_coarse=64' \
-	-S 'pretrain.defaults.n_fine=128' -S 'pretrain.defaults.fine_network=true' \
+	-S 'nerf.field.depth=8' -S 'nerf.field.width=256' -S 'nerf.field.skips=[4]' \
+	-S 'nerf.field.point_sampler=hierarchical' -S 'nerf.field.n_coarse=64' \
+	-S 'nerf.field.n_fine=128' -S 'nerf.field.fine_network=true' \
 	-S 'pretrain.models.dnerf.deform_depth=8' -S 'pretrain.models.dnerf.deform_width=256' \
 	-S 'pretrain.models.dnerf.deform_skips=[4]' \
 	-S 'capacity.static.candidates.tiny.skips=[]' -S 'capacity.static.candidates.small.skips=[]' \

@@ -116,7 +116,7 @@ def test_make_report_scale_sets_the_reports_network_and_schedule_and_passes_the_
     from nerfpipe.core.params import load_params
     params = load_params(REPO / "params.yaml")
     overrides = _report_scale_overrides()
-    assert len(overrides) >= 20
+    assert len(overrides) >= 13
     for key, value in overrides:
         *parents, leaf = key.split(".")
         node = params
