@@ -52,7 +52,8 @@ def test_table1_of_the_report_stands_beside_ours_in_both_conventions(tmp_path):
     assert "- more layers (3 < 4 < 5 at width 1024): **within noise**" in text
     assert "- more width (64 < 256 < 1024 at 4 layers): **holds**" in text
     assert "no PE is the worst row: **holds**" in text
-    assert "the size of the no-PE drop (l4 - nope): +13.00 dB ± 0.00 (se), 2 seeds here, 7.35 dB in the report" in text
+    assert ("the size of the no-PE drop (l4 - nope): +13.00 dB, 95 % CI [+13.00, +13.00], 2 seeds, detectable 0.10 "
+            "here, 7.35 dB in the report") in text
     assert "Spearman rank correlation" in text
     # the fidelity chart (ours against the report's rows) is drawn and linked
     assert "](figures/overview/table1_fidelity.png)" in text
@@ -64,7 +65,8 @@ def test_claims_of_the_samplers_get_paired_verdicts(tmp_path):
     inp = _inputs(tmp_path)
     pd.DataFrame([dict(model="dnerf", sampler="uniform", step=3, seeds=2, psnr=20.0)]).to_csv(
         inp.tables / "finetune.csv", index=False)
-    for seed, (uni, mse, tu, td) in enumerate([(20.0, 19.5, 21.0, 21.3), (20.2, 19.6, 21.1, 21.35)]):
+    for seed, (uni, mse, tu, td) in enumerate([(20.0, 19.5, 21.0, 21.3), (20.2, 19.6, 21.1, 21.35),
+                                               (20.1, 19.55, 21.05, 21.33)]):
         for model, sampler, p in (("dnerf", "uniform", uni), ("dnerf", "mse", mse), ("tnerf", "uniform", tu),
                                   ("tnerf", "delta", td)):
             _metric(inp, "finetune", f"{model}-{sampler}-{seed}", model=model, sampler=sampler, seed=seed, psnr=p,
@@ -84,18 +86,18 @@ def test_claims_of_the_samplers_get_paired_verdicts(tmp_path):
 
 def test_a_second_dnerf_member_is_paired_with_the_reports_dnerf_and_tnerf(tmp_path):
     inp = _inputs(tmp_path)
-    psnrs = {"tnerf": (18.8, 18.7), "dnerf": (17.4, 17.6), "dnerf_t4": (19.1, 18.7)}
+    psnrs = {"tnerf": (18.8, 18.7, 18.75), "dnerf": (17.4, 17.6, 17.5), "dnerf_t4": (19.1, 18.7, 18.9)}
     rows = []
     for name, values in psnrs.items():
         field = "tnerf" if name == "tnerf" else "dnerf"
         for seed, p in enumerate(values):
             _metric(inp, "pretrain", f"{name}-{seed}", name=name, field=field, seed=seed, psnr=p, ssim=0.7,
                     psnr_moving=7.0 + seed, psnr_min_view=p - 1, train_seconds=40.0)
-        rows.append(dict(name=name, field=field, seeds=2, psnr=sum(values) / 2, ssim=0.7))
+        rows.append(dict(name=name, field=field, seeds=len(values), psnr=sum(values) / len(values), ssim=0.7))
     pd.DataFrame(rows).to_csv(inp.tables / "pretrain.csv", index=False)
     text = build_report(inp, {})
     assert "`dnerf_t4` (a D-NeRF with the knobs of `pretrain.models.dnerf_t4`)" in text
-    # +1.7 and +1.1 dB over dnerf: holds; +0.3 and 0.0 over tnerf, the spread as large as the mean: within noise
+    # +1.7, +1.1, +1.4 dB over dnerf: holds; +0.3, 0.0, +0.15 over tnerf, the spread as large as the mean: within noise
     assert "- `dnerf_t4` beats the report's D-NeRF in PSNR: **holds** (+1.40 dB" in text
     assert "- `dnerf_t4` beats T-NeRF in PSNR: **within noise** (+0.15 dB" in text
     assert "- `dnerf_t4` beats T-NeRF in SSIM: **within noise** (+0.0000" in text

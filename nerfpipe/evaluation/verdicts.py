@@ -1,14 +1,16 @@
 """Verdicts on the report's claims against the spread over seeds, with one rule for all of them.
 
 A claim "A is better than B" is judged on the per-seed differences A - B (paired by seed: both runs of a seed share
-their seed, and fine-tuning runs their start checkpoint). With mean difference m over n seeds and standard error
-se = (sample std of the differences) / sqrt(n):
+their seed, and fine-tuning runs their start checkpoint). With mean difference m over n seeds, standard error
+se = (sample std of the differences) / sqrt(n) and the 95 % t-interval m ± t(0.975, n - 1) se:
 
-- **holds** when m is in the claimed direction, |m| >= 2 se and |m| >= the metric's floor;
-- **does not hold** when m is in the other direction by as much;
-- **within noise** otherwise (also whenever only one seed exists and |m| is below the floor, or se is unknown).
+- **holds** when the interval lies on the claimed side of 0 and |m| >= the metric's floor;
+- **does not hold** when it lies on the other side by as much;
+- **within noise** otherwise (always with one seed: no interval exists).
 
-A claim of "no difference" holds when the difference is within noise and does not hold otherwise.
+A claim of "no difference" holds when the whole interval lies within the metric's equivalence margin (ten floors),
+does not hold when the interval excludes 0 by more than a floor, and is within noise otherwise. The half-width of
+the interval (at least the floor) is the smallest difference the comparison could call at its seed count.
 """
 from __future__ import annotations
 
@@ -16,22 +18,32 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats
 
 from nerfpipe.image.metrics import METRICS, metric_of
 
+CONFIDENCE = 0.95
+EQUIVALENCE_FLOORS = 10          # "no difference" holds inside +- this many floors
 # Differences below these are never called a difference, however small the spread (the metric registry's floors).
 FLOORS = {name: m.floor for name, m in METRICS.items()}
-RULE = ("A difference between two methods is the mean over seeds of the per-seed difference (paired by seed); "
-        "it **holds** when it points the way the report claims and is at least twice its standard error (the "
-        "sample standard deviation of the per-seed differences over the square root of their number) and at least "
-        "a floor (" + ", ".join(f"{m.floor:g}{' ' + m.unit if m.unit else ''} {name}" for name, m in METRICS.items())
-        + "); it **does not hold** when it is that large the other way; otherwise it is **within noise**. With one "
-        "seed no standard error exists and every difference is within noise.")
+RULE = ("A difference between two methods is the mean over seeds of the per-seed difference (paired by seed), with "
+        "its 95 % t-interval (n - 1 degrees of freedom over n seeds). It **holds** when the interval lies on the "
+        "side the report claims and the mean is at least a floor ("
+        + ", ".join(f"{m.floor:g}{' ' + m.unit if m.unit else ''} {m.label}" for m in METRICS.values())
+        + "); it **does not hold** when the interval lies on the other side by as much; otherwise it is **within "
+        "noise**. With one seed no interval exists and every difference is within noise. \"No difference\" holds "
+        f"when the whole interval lies within {EQUIVALENCE_FLOORS} floors of 0. \"Detectable\" is the interval's "
+        "half-width: the smallest difference the comparison could call at its seed count.")
 
 
 def floor_for(metric: str) -> float:
     """The floor of the metric behind a result key (``psnr_moving``: PSNR's)."""
     return metric_of(metric).floor
+
+
+def t_quantile(n: int) -> float:
+    """t(0.975, n - 1): the two-sided 95 % quantile of Student's t with n - 1 degrees of freedom (NaN for n < 2)."""
+    return float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1)) if n > 1 else math.nan
 
 
 @dataclass(frozen=True)
@@ -42,9 +54,30 @@ class Difference:
     floor: float
 
     @property
+    def half_width(self) -> float:
+        """Of the 95 % t-interval; NaN with fewer than two seeds."""
+        return t_quantile(self.n) * self.se if self.n > 1 and math.isfinite(self.se) else math.nan
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        return self.mean - self.half_width, self.mean + self.half_width
+
+    @property
+    def detectable(self) -> float:
+        """The smallest difference this comparison could call at its seed count and spread."""
+        return max(self.half_width, self.floor) if math.isfinite(self.half_width) else math.nan
+
+    @property
     def significant(self) -> bool:
-        return (self.n > 1 and math.isfinite(self.se) and abs(self.mean) >= 2 * self.se
-                and abs(self.mean) >= self.floor)
+        """The interval excludes 0 and the mean reaches the floor."""
+        return math.isfinite(self.half_width) and abs(self.mean) > self.half_width and abs(self.mean) >= self.floor
+
+    @property
+    def equivalent(self) -> bool:
+        """The whole interval lies within the equivalence margin."""
+        margin = EQUIVALENCE_FLOORS * self.floor
+        lo, hi = self.interval
+        return math.isfinite(self.half_width) and -margin <= lo and hi <= margin
 
 
 def difference(a: list[float] | np.ndarray, b: list[float] | np.ndarray, metric: str) -> Difference:
@@ -75,9 +108,12 @@ def worse(diff: Difference) -> str:
 
 
 def no_difference(diff: Difference) -> str:
+    """The verdict on "the two do not differ"."""
     if not math.isfinite(diff.mean):
         return "not measured"
-    return "does not hold" if diff.significant else "holds"
+    if diff.significant:
+        return "does not hold"
+    return "holds" if diff.equivalent else "within noise"
 
 
 def chain(diffs: list[Difference]) -> str:
@@ -92,9 +128,14 @@ def chain(diffs: list[Difference]) -> str:
 
 
 def fmt(diff: Difference, metric: str) -> str:
+    """``+1.25 dB, 95 % CI [-1.93, +4.43], 2 seeds, detectable 3.18``."""
     m = metric_of(metric)
     unit, digits = f" {m.unit}" if m.unit else "", m.digits
     if not math.isfinite(diff.mean):
         return "n/a"
-    se = f" ± {diff.se:.{digits}f} (se)" if math.isfinite(diff.se) else ""
-    return f"{diff.mean:+.{digits}f}{unit}{se}, {diff.n} seed{'s' if diff.n != 1 else ''}"
+    seeds = f"{diff.n} seed{'s' if diff.n != 1 else ''}"
+    if not math.isfinite(diff.half_width):
+        return f"{diff.mean:+.{digits}f}{unit}, {seeds}"
+    lo, hi = diff.interval
+    return (f"{diff.mean:+.{digits}f}{unit}, 95 % CI [{lo:+.{digits}f}, {hi:+.{digits}f}], {seeds}, detectable "
+            f"{diff.detectable:.{digits}f}")

@@ -179,14 +179,19 @@ class Metric:
     min_size: int
     perceptual: bool
     unit: str = ""
+    label: str = ""         # in prose ("MS-SSIM"); the name where empty
+
+    def __post_init__(self):
+        if not self.label:
+            object.__setattr__(self, "label", self.name)
 
 
 METRICS: dict[str, Metric] = {m.name: m for m in (
-    Metric("psnr", psnr, floor=0.1, digits=2, min_size=1, perceptual=False, unit="dB"),
-    Metric("ssim", ssim, floor=0.002, digits=4, min_size=7, perceptual=False),
-    Metric("msssim", msssim, floor=0.002, digits=4, min_size=MSSSIM_MIN_SIZE, perceptual=True),
-    Metric("vif", vif, floor=0.005, digits=4, min_size=VIF_MIN_SIZE, perceptual=True),
-    Metric("detail", detail, floor=0.02, digits=3, min_size=3, perceptual=True),
+    Metric("psnr", psnr, floor=0.1, digits=2, min_size=1, perceptual=False, unit="dB", label="PSNR"),
+    Metric("ssim", ssim, floor=0.002, digits=4, min_size=7, perceptual=False, label="SSIM"),
+    Metric("msssim", msssim, floor=0.002, digits=4, min_size=MSSSIM_MIN_SIZE, perceptual=True, label="MS-SSIM"),
+    Metric("vif", vif, floor=0.005, digits=4, min_size=VIF_MIN_SIZE, perceptual=True, label="VIF"),
+    Metric("detail", detail, floor=0.02, digits=3, min_size=3, perceptual=True, label="detail ratio"),
 )}
 def perceptual_names() -> tuple[str, ...]:
     """The perceptual metrics of the registry (read when called, so an entry added later counts)."""
