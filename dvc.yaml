@@ -553,6 +553,7 @@ stages:
         - nerfpipe/reporting/weightmaps.py
         - data/scenes/dynamic
         - runs/pretrain/${weightmaps.delta.model}-${item}
+        - runs/pretrain/${weightmaps.delta.colour_model}-${item}
         - data/params.ok
       outs:
         - runs/weightmaps/delta-${item}
@@ -827,16 +828,26 @@ stages:
     deps:
       - stages/report.py
       - nerfpipe/__init__.py
+      - nerfpipe/config/finetune.py
+      - nerfpipe/config/nerf.py
       - nerfpipe/config/report.py
+      - nerfpipe/config/scenes.py
       - nerfpipe/core/env.py
       - nerfpipe/core/errors.py
       - nerfpipe/core/files.py
       - nerfpipe/core/params.py
+      - nerfpipe/core/profiling.py
       - nerfpipe/core/runtime.py
       - nerfpipe/evaluation/claims.py
       - nerfpipe/evaluation/reference.py
       - nerfpipe/evaluation/verdicts.py
       - nerfpipe/image/metrics.py
+      - nerfpipe/nerf/cameras.py
+      - nerfpipe/nerf/checks.py
+      - nerfpipe/nerf/encoding.py
+      - nerfpipe/nerf/fields
+      - nerfpipe/nerf/mlp.py
+      - nerfpipe/nerf/pixel_samplers.py
       - nerfpipe/pipeline/cli.py
       - nerfpipe/pipeline/paths.py
       - nerfpipe/pipeline/report.py

@@ -9,7 +9,7 @@ data:
   image_size: 40            # the 2D fit's image is resized to image_size x image_size
   static:
     source: procedural      # or ../shared/datasets/nerf_synthetic/lego (read in place, loaded at `resolution`)
-    resolution: 100
+    resolution: 64          # nerf5d, seed 1, 2500 steps: 24.58 dB test at 64 px (100 px, 2000 steps: 22.77)
     n_train: 100            # n_* / seed / supersample: procedural rendering only
     n_val: 8
     n_test: 8
@@ -17,9 +17,11 @@ data:
     supersample: 2
     test_split: test        # read by the evaluation only
     white_background: true
+    camera_radius: 4.0      # procedural: cameras on a sphere of this radius around the scene (Blender's 4.03)
+    arm: thin               # procedural: thin (a 9 cm boom, a small shovel) or bucket (lego-sized)
   dynamic:
     source: procedural      # or ../shared/datasets/dnerf/lego with test_split: val
-    resolution: 100
+    resolution: 64          # tnerf 3000 steps, moving-pixel PSNR: 64 px 18.1, 80 px 17.4, 100 px 16.3 dB (48 px: dnerf 17.5)
     n_train: 100
     n_val: 8
     n_test: 10
@@ -27,6 +29,11 @@ data:
     supersample: 2
     test_split: test
     white_background: true
+    camera_radius: 4.0      # 3.2 (closer, bigger in the frame): tnerf -1.9 dB whole frame, -0.2 moving
+    arm: bucket             # thin: the moving part is 2-4 px wide and no model reconstructs it (7 dB moving pixels)
+    motion: ramp            # sine: the arm swings up and back `cycles` times; ramp: raised steadily over the frames
+    amplitude_deg: 40.0     # dnerf seed 1, 4000 steps: 40 deg 17.8 dB moving pixels, 30 deg 17.4
+    cycles: 1.0
 
 ablate2d:
   seeds: [0, 1]             # every config is fitted once per seed; the table gives mean and std
@@ -58,6 +65,7 @@ nerf:                       # shared by both NeRF training groups (train_static,
     eval_views: 2
     chunk: 8192
     one_time_per_batch: false   # true: every batch from one frame, as the official D-NeRF code does (dynamic only)
+    time_curriculum: 0      # dynamic only: for this many steps draw from the first step/time_curriculum of the frames
     grid_update_every: 32   # occupancy: re-estimate the grid every 32 steps (16k rays between updates)
   field:                    # every member starts from these. The report's exact 5D NeRF: depth 8, width 256, skips [4],
                             # point_sampler hierarchical, n_coarse 64, n_fine 128, fine_network true (README)
@@ -81,9 +89,9 @@ nerf:                       # shared by both NeRF training groups (train_static,
 train_static:
   seeds: [0, 1]
   train:                    # over nerf.train
-    steps: 400
-    eval_every: 100
-    checkpoint_every: 100
+    steps: 2500             # nerf5d >= 24 dB on the test views at 64 px (400 steps: 17.5, blobs)
+    eval_every: 500
+    checkpoint_every: 500
   defaults:                 # over nerf.field; a variant's own keys win
     field: nerf5d
     grid_update_fraction: 0.25  # re-estimate 1/4 of the cells + the occupied ones per update (static: 16 % faster, -0.06 dB)
@@ -104,34 +112,36 @@ eval_static:
   precision: auto
   chunk: 8192
   max_views: 0              # 0 = every test view
-  gif_frames: 24
-  gif_resolution: 100
+  gif_frames: 12
+  gif_resolution: 64
   perceptual: [msssim, vif, detail]   # beside PSNR / SSIM; drop one to rerun only the evaluations
   crop: 48                  # *_moving metrics: a 48 px square around the moving pixels (dynamic scenes)
 
 pretrain:
-  seeds: [0, 1]
+  seeds: [0, 1, 2]
   train:                    # over nerf.train (the report pretrained both "to 50k" steps)
-    steps: 800
-    eval_every: 200
-    checkpoint_every: 200
+    steps: 3000             # moving-pixel PSNR: tnerf s0 3k 18.1 / 4k 18.7 dB; dnerf s0 3k 17.5 / 4k 18.2, s1 4k 17.8 /
+                            # 5k 18.1 (docs/results/dynamic-defaults.md); 5000 steps x 3 seeds would double the run
+    eval_every: 500
+    checkpoint_every: 500
   defaults: {}              # over nerf.field. The grid is estimated at random times, so it covers the whole motion, and
                             # every cell every update (1/4 cost 0.3-0.4 dB on the moving scene, bench/levers.py)
   models:
     tnerf: {field: tnerf, time_freqs: 6}
-    dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0,
-            deform_head_init: uniform}
+    dnerf: {field: dnerf, time_freqs: 10, deform_depth: 4, deform_width: 64, deform_skips: [], deform_xyz_freqs: 10,
+            deform_l1: 0.0, deform_head_init: uniform}
     # beyond the report: the deformation head starts at dx = 0 (a static NeRF) instead of torch's random init, and
     # PE(t) has 4 frequencies (10 can change faster than the frames are spaced); bench/dnerf_sweep.py, README Results
-    dnerf_zero_t4: {field: dnerf, time_freqs: 4, deform_depth: 4, deform_width: 64, deform_skips: [], deform_l1: 0.0,
-                    deform_head_init: zero}
+    # (not in the default budget: on the bucket scene, 3000 steps, seed 0, 17.1 dB moving pixels against dnerf's 17.5)
+    # dnerf_zero_t4: {field: dnerf, time_freqs: 4, deform_depth: 4, deform_width: 64, deform_skips: [],
+    #                 deform_xyz_freqs: 10, deform_l1: 0.0, deform_head_init: zero}
 
 eval_pretrain:
   precision: auto
   chunk: 8192
   max_views: 0
-  gif_frames: 24
-  gif_resolution: 100
+  gif_frames: 12
+  gif_resolution: 64
   perceptual: [msssim, vif, detail]
   crop: 48
 
@@ -144,15 +154,20 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     chunk: 8192
   delta:
     model: dnerf            # a pretrained D-NeRF: its deformation dx marks the moving region
+    mask: colour            # the mask the delta sampler draws from: the best of `variants` by IoU (seed 0: colour
+                            # 0.241, colour_deviation 0.165, render_per_frame 0.117, report 0.079; report table)
+    variants: [report, render, render_after_t0, render_per_frame, colour, colour_deviation]   # scored vs the true motion
     n_samples: 16           # equally spaced points per ray (over the scene box); 64 costs 4x the time
-    weighting: sum          # sum: the report's plain sum of |dx| along the ray; render: weighted by the render weights
+    colour_model: tnerf     # the colour-variance mask's model (any pretrained model)
+    colour_times: 6         # times evenly spaced over [0, 1] at which it renders every training ray (8: 1.3x the time)
     threshold: {method: otsu, value: 0.0}   # otsu | quantile (value in (0, 1)) | absolute (value >= 0)
     precision: auto         # bf16 only where native: emulated bf16 took 83 s a map on 2 AVX2 cores, fp32 13-18 s
     chunk: 4096
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
-  seeds: [0, 1]             # run seed k starts from the pretrained run of seed k (and its weight maps)
-  eval_at: [1.1, 1.2, 1.3]  # multiples of pretrain.train.steps; the report's: [2.0, 2.8, 3.8] (delta: 4.0)
+  seeds: [0, 1, 2]          # run seed k starts from the pretrained run of seed k (and its weight maps)
+  eval_at: [1.0334, 1.0667, 1.1]  # multiples of pretrain.train.steps (100 / 200 / 300 steps on); the report's:
+                                # [2.0, 2.8, 3.8] (delta: 4.0)
   train:
     batch_rays: 512
     lr: 4.0e-4              # where pretraining ended, decaying to lr_final at the last evaluation
@@ -176,7 +191,7 @@ eval_finetune:
   perceptual: [msssim, detail]   # scored here on every evaluation step's saved renders
 
 stability:                  # where methods fail: short runs with the learning rate (and its final value) scaled
-  steps: 150
+  steps: 100
   seed: 0
   lr_scales: [1, 32]
   static: [nerf5d_nope]   # members of train_static.variants
@@ -188,7 +203,7 @@ capacity:                   # right-sizing: every candidate trains `steps` steps
                             # validation views (never the test views); the choice is the one with the fewest
                             # parameters within tolerance_db of the best.
                             # A training member `{model: auto}` trains that choice (runs/capacity/members/).
-  steps: 300
+  steps: 200
   seed: 0
   tolerance_db: 0.5
   static:
@@ -207,3 +222,4 @@ report:                     # presentation only: editing these reruns only the r
   dpi: 110
   figure_width: 9.0
   psnr_levels: [15, 18, 20, 22]   # time-to-PSNR table (dB)
+  moving_floor_db: 15.0     # a moving-part claim is judged only where the uniform baseline's moving PSNR reaches this

@@ -6,7 +6,8 @@ and times each stage from the moment DVC starts it to the moment it starts the n
 Prints a table by stage family (``train_static@nerf5d-0`` counts under ``train_static``) and writes every stage's
 seconds to --out, with the date, the git revision it ran (``-dirty`` where the tree had edits) and the machine
 they come from (CPU model, its matmul flags, what ``precision: auto`` picks there). Stages DVC skipped or
-restored from the run-cache are listed as such with their seconds. It runs in this checkout and updates its
+restored from the run-cache are listed as such with their seconds; ``<out>.partial.json`` holds the finished
+stages while it runs (kept if it stops). It runs in this checkout and updates its
 outputs and dvc.lock like any ``dvc repro``. Asserts nothing.
 """
 from __future__ import annotations
@@ -63,6 +64,8 @@ def main() -> None:
     env = dict(os.environ, PATH=path, DVC_NO_ANALYTICS="1", PYTHONUNBUFFERED="1")
     stages: list[dict] = []
     current: dict | None = None
+    partial = Path(args.out).with_suffix(".partial.json")    # the stages finished so far, should the run stop
+    partial.parent.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             bufsize=1)
@@ -75,6 +78,8 @@ def main() -> None:
             if m:
                 if current is not None:
                     current["seconds"] = now - current["start"]
+                    partial.write_text(json.dumps({"command": " ".join(cmd[1:]), "revision": revision,
+                                                   **machine_record(), "stages": stages[:-1] + [current]}, indent=1))
                 current = {"stage": m.group(1), "how": how, "start": now}
                 stages.append(current)
     rc = proc.wait()
@@ -97,6 +102,7 @@ def main() -> None:
                                "date": time.strftime("%Y-%m-%d", time.gmtime()), "revision": revision,
                                "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
                                **machine_record(), "families": by_family, "stages": stages}, indent=1))
+    partial.unlink(missing_ok=True)
     sys.exit(rc)
 
 

@@ -41,7 +41,7 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
         p[stage]["defaults"].update(TINY_FIELD)
     if "nerf5d_hier" in p["train_static"]["variants"]:         # commented out in the default params
         p["train_static"]["variants"]["nerf5d_hier"].update(n_coarse=8, n_fine=8)
-    # the report's two models only: a further D-NeRF member (dnerf_zero_t4) takes the same path at one more training
+    # the report's two models only (a further D-NeRF member, as params.yaml may list, takes the same path)
     p["pretrain"]["models"] = {name: p["pretrain"]["models"][name] for name in ("tnerf", "dnerf")}
     p["pretrain"]["models"]["dnerf"].update(deform_depth=2, deform_width=16)
     for stage in ("eval_static", "eval_pretrain"):

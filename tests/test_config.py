@@ -133,3 +133,18 @@ def test_make_report_scale_sets_the_reports_network_and_schedule_and_passes_the_
     assert (dnerf.field.deform_depth, dnerf.field.deform_width, tuple(dnerf.field.deform_skips)) == (8, 256, (4,))
     assert dnerf.train.steps == 50_000 and static.train.steps == 10_000
     assert eval_steps(tuple(params["finetune"]["eval_at"]), dnerf.train.steps) == (100_000, 140_000, 190_000)
+
+
+def test_the_colour_masks_model_must_be_pretrained_where_a_colour_mask_is_scored():
+    import copy
+
+    from nerfpipe.config.pipeline import check_all
+    from nerfpipe.core.params import load_params
+    params = load_params(REPO / "params.yaml")
+    bad = copy.deepcopy(params)
+    bad["weightmaps"]["delta"]["colour_model"] = "t9"
+    with pytest.raises(ConfigError, match=r"weightmaps\.delta\.colour_model: 't9' is not a pretrained model"):
+        check_all(bad)
+    # without a colour variant the key names nothing that runs
+    bad["weightmaps"]["delta"].update(variants=["report", "render"], mask="render")
+    check_all(bad)

@@ -5,11 +5,11 @@ import math
 import pytest
 import torch
 
+from bench import time_aware_margin
 from nerfpipe.config.nerf import FieldConfig, NeRFTrainConfig, field_layers
 from nerfpipe.core.params import ConfigError, load_section
 from nerfpipe.data.loader import load_scene
 from nerfpipe.data.models import load_model
-from nerfpipe.evaluation.scoring import evaluate_run
 from nerfpipe.training.trainer import train_nerf
 from tests.resume_utils import full_and_resumed
 
@@ -18,36 +18,25 @@ CPU = torch.device("cpu")
 
 @pytest.fixture(scope="module")
 def small_dynamic_scene(tmp_path_factory):
-    """48 px, 60 training frames (one camera and time each, as D-NeRF data): the swinging arm is 2-4 px wide, which
-    the 24 px fixture cannot resolve (there every model stays near 6 dB on the moving pixels)."""
-    from nerfpipe.scenes.writer import write_procedural_scene
-    out = tmp_path_factory.mktemp("scenes") / "dynamic48"
-    write_procedural_scene(out, dynamic=True, resolution=48, n_train=60, n_val=2, n_test=3, seed=1, supersample=1,
-                           progress=False)
-    return out
+    """The default scene's moving part and motion (a lego-sized bucket raised 40 degrees) at 48 px, 60 training
+    frames (one camera and time each, as D-NeRF data)."""
+    return time_aware_margin.write_scene(tmp_path_factory.mktemp("scenes") / "dynamic48")
+
+
+# Half the smallest gap over static NeRF that `python -m bench.time_aware_margin` measured with this recipe
+# (bench/results/time_aware_margin.json): seeds 0 and 2 gave T-NeRF +1.80 / +1.72 dB and D-NeRF +3.50 / +3.37 dB
+# over static NeRF on the moving pixels; seeds 1, 3 and 4 collapsed at least one of the three models to the
+# background (3.10 dB), so the test runs seed 0, and fails where a model loses half the smallest lead seen.
+MOVING_MARGIN_DB = 1.72 / 2
 
 
 @pytest.mark.slow
 def test_time_aware_models_beat_static_nerf_on_moving_pixels(small_dynamic_scene, tmp_path):
-    train = load_scene(small_dynamic_scene, "train", require_time=True)
-    val = load_scene(small_dynamic_scene, "val", require_time=True)
-    test = load_scene(small_dynamic_scene, "test", require_time=True)
-    assert test.masks is not None and test.masks.any()
-    cfg = NeRFTrainConfig(steps=1500, batch_rays=512, lr=4e-3, lr_final=4e-4, precision="fp32", eval_every=10_000,
-                          grid_update_every=8)
-    common = dict(depth=3, width=64, skips=(), xyz_freqs=6, dir_freqs=2, n_coarse=64, n_fine=0,
-                  point_sampler="occupancy", grid_resolution=48)
-    fields = {"static": FieldConfig(field="nerf5d", **common),
-              "tnerf": FieldConfig(field="tnerf", time_freqs=4, **common),
-              "dnerf": FieldConfig(field="dnerf", time_freqs=4, deform_depth=3, deform_width=64, deform_skips=(),
-                                   **common)}
-    moving = {}
-    for name, field in fields.items():
-        train_nerf(field, cfg, train, val, tmp_path / name, seed=0, device=CPU, progress=False)
-        moving[name] = evaluate_run(tmp_path / name, test, CPU, precision="fp32", chunk=4096)[0]["psnr_moving"]
+    assert load_scene(small_dynamic_scene, "test", require_time=True).masks.any()
+    moving = time_aware_margin.moving_psnrs(small_dynamic_scene, tmp_path, seed=0)
     assert all(math.isfinite(v) for v in moving.values()), moving
-    assert moving["tnerf"] > moving["static"] + 0.3, moving
-    assert moving["dnerf"] > moving["static"] + 0.3, moving
+    assert moving["tnerf"] > moving["static"] + MOVING_MARGIN_DB, moving
+    assert moving["dnerf"] > moving["static"] + MOVING_MARGIN_DB, moving
 
 
 def test_dnerf_kill_and_resume(tiny_dynamic_scene, tmp_path, monkeypatch):
@@ -64,7 +53,7 @@ def test_dnerf_kill_and_resume(tiny_dynamic_scene, tmp_path, monkeypatch):
 
 def test_one_time_per_batch_needs_a_dynamic_field(tiny_static_scene, tmp_path):
     data = load_scene(tiny_static_scene, "train")
-    with pytest.raises(ValueError, match="one_time_per_batch applies to dynamic fields"):
+    with pytest.raises(ValueError, match="one_time_per_batch and time_curriculum apply to dynamic fields"):
         train_nerf(FieldConfig(field="nerf5d", depth=2, width=8, skips=()), NeRFTrainConfig(one_time_per_batch=True),
                    data, data, tmp_path, seed=0, device=CPU)
 

@@ -135,6 +135,7 @@ def test_members_removed_added_and_renamed_run_end_to_end_and_write_only_theirs(
         # tnerf removed, a new name added
         p["pretrain"]["models"] = {"dnerf": p["pretrain"]["models"]["dnerf"], "t2": {"field": "tnerf", "time_freqs": 4}}
         p["capacity"]["static"]["member"], p["capacity"]["dynamic"]["member"] = "n3", "t2"
+        p["weightmaps"]["delta"]["colour_model"] = "t2"                       # a rename follows its references
         p["stability"].update(static=["n3"], dynamic=["dnerf"])
         p["finetune"]["uniform"]["models"] = ["dnerf", "t2"]
         p["finetune"]["delta"]["models"] = ["dnerf"]                          # tnerf-delta removed, dnerf-delta added

@@ -144,7 +144,9 @@ def test_a_metric_is_a_function_and_a_registry_entry(monkeypatch):
     img = np.full((48, 48, 3), 0.5)
     assert metrics.perceptual(img + 0.1, img, ("l1",)) == {"l1": pytest.approx(0.9)}
     assert verdicts.floor_for("l1_moving") == 0.01 and column_digits("l1") == 3
-    assert verdicts.fmt(verdicts.difference([0.5, 0.6], [0.4, 0.4], "l1"), "l1").startswith("+0.150 ± 0.050")
+    # 3 digits from the entry; half-width t(0.975, 1 df) = 12.706 times the standard error 0.05
+    assert verdicts.fmt(verdicts.difference([0.5, 0.6], [0.4, 0.4], "l1"), "l1").startswith(
+        "+0.150, 95 % CI [-0.485, +0.785], 2 seeds")
 
 
 def test_a_report_section_is_a_function_and_an_entry_of_the_list(tmp_path, monkeypatch):

@@ -77,11 +77,17 @@ def test_claims_of_the_samplers_get_paired_verdicts(tmp_path):
     # eval_finetune wrote no entry for it, so it must not count
     _metric(inp, "finetune", "dnerf-mse-7", model="dnerf", sampler="mse", seed=7, psnr=5.0, ssim=0.1,
             psnr_moving=1.0, train_seconds=5.0, sampler_fallback=None)
-    text = build_report(inp, {})
+    text = build_report(inp, {}, ReportConfig(moving_floor_db=5.0))
     assert "- the MSE sampler's PSNR is lower than uniform's: **holds** (-0.55 dB" in text
     assert "- the delta sampler gives higher PSNR (the report: +0.2 dB): **holds** (+0.28 dB" in text
     assert "- the delta sampler gives higher SSIM: **holds**" in text
     assert "- the delta sampler gives higher PSNR on the moving pixels: **within noise** (+0.00 dB" in text
+    # where the uniform baseline does not reconstruct the moving part (10 dB < a 15 dB floor), no verdict on it
+    strict = build_report(inp, {}, ReportConfig(moving_floor_db=15.0))
+    assert ("- the delta sampler gives higher PSNR on the moving pixels: **not testable here** (`tnerf-uniform` "
+            "reconstructs no moving part here: moving-pixel PSNR 10.00 dB < 15 dB; the difference would be +0.00 dB"
+            in strict)
+    assert "- the delta sampler gives higher PSNR (the report: +0.2 dB): **holds**" in strict    # whole frames: judged
 
 
 def test_a_second_dnerf_member_is_paired_with_the_reports_dnerf_and_tnerf(tmp_path):

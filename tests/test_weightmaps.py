@@ -107,3 +107,143 @@ def test_sampler_and_map_config_errors_name_the_key():
     with pytest.raises(ConfigError, match=r"finetune\.eval_at: \[1\.0, 2\.0\]: every entry must exceed 1\.0"):
         eval_steps((1.0, 2.0), 100)
     assert eval_steps((2.0, 2.8, 3.8), 50_000) == (100_000, 140_000, 190_000)   # the report's schedule
+
+
+# ---------------------------------------------------------------------------------------------- mask variants
+def _box_scene(times=(0.25, 0.5, 0.75, 1.0), h=16, w=16) -> SceneData:
+    """A camera 4 units above the origin looking down -z at every frame (pixels 0.1 apart at z = 0)."""
+    import dataclasses
+    return dataclasses.replace(_line_scene(len(times), h, w, times), focal=40.0)
+
+
+def _box(t, centre=None):
+    """The box of half-size 0.3 around (c, 0, 0) at time t: c = 0.3 t, or ``centre(t)``."""
+    c = 0.3 * t if centre is None else centre(t)
+    return lambda x: ((x[:, 0] - c).abs() < 0.3) & (x[:, 1].abs() < 0.3) & (x[:, 2].abs() < 0.3)
+
+
+def _truth(data, centre=None) -> np.ndarray:
+    """The pixels whose ray crosses the box at the frame's time: points every 1 mm along each camera ray."""
+    from nerfpipe.nerf.cameras import get_rays
+    depths = torch.linspace(3.0, 5.0, 2001)
+    out = []
+    for t, pose in zip(data.times, data.poses):
+        o, d = get_rays(data.H, data.W, data.focal, torch.from_numpy(pose))
+        x = o.reshape(-1, 1, 3) + depths[None, :, None] * d.reshape(-1, 1, 3)
+        out.append(_box(float(t), centre)(x.reshape(-1, 3)).reshape(-1, len(depths)).any(dim=1).numpy())
+    return np.stack(out)
+
+
+def _variant(name):
+    from nerfpipe.config.finetune import MASK_VARIANTS
+    return MASK_VARIANTS[name]
+
+
+@pytest.mark.parametrize("name", ["render", "render_after_t0", "render_per_frame"])
+def test_a_rigidly_moving_box_is_its_own_mask(name):
+    from nerfpipe.guided.weightmaps import variant_mask
+    data = _box_scene()
+    centre = lambda t: 0.3 if t < 0.6 else -0.3          # at 0 at t = 0, then 0.3 to one side or the other
+    # dx at time t maps a point of the moved box back to where it was at t = 0, 0 elsewhere; density only in the box
+    deformation = lambda x, t: torch.where(_box(float(t[0]), centre)(x)[:, None],
+                                           torch.tensor([-centre(float(t[0])), 0.0, 0.0]), 0.0)
+    density = lambda x, t: _box(float(t[0]), centre)(x).float() * 50.0
+    values = delta_map(deformation, data, 64, torch.device("cpu"), density=density).reshape(len(data), -1)
+    mask, _ = variant_mask(values, data.times, _variant(name), "otsu", 0.0)
+    truth = _truth(data, centre)
+    assert truth.any() and mask_scores(mask, truth)["iou"] == 1.0
+
+
+def test_a_deformation_of_empty_space_gives_no_mask_under_render_weighting():
+    from nerfpipe.guided.weightmaps import variant_mask
+    data = _box_scene(times=(0.0, 0.5, 1.0))
+    static_box = _box(0.0)
+    # dx only where nothing is (the empty space around a static box), as an unconstrained D-NeRF can learn
+    deformation = lambda x, t: torch.where(static_box(x)[:, None], 0.0, torch.ones(1, 3) * t)
+    density = lambda x, t: static_box(x).float() * 50.0
+    weighted = delta_map(deformation, data, 64, torch.device("cpu"), density=density).reshape(len(data), -1)
+    mask, _ = variant_mask(weighted, data.times, _variant("render_after_t0"), "otsu", 0.0)
+    assert not mask.any()
+    plain = delta_map(deformation, data, 64, torch.device("cpu")).reshape(len(data), -1)
+    report, _ = variant_mask(plain, data.times, _variant("report"), "otsu", 0.0)
+    # the report's plain sum marks every ray of every frame after t = 0: Otsu splits frame 0 from the rest
+    assert report[1:].all() and not report[0].any()
+
+
+def test_the_threshold_after_t0_cannot_split_frame_0_from_the_rest():
+    from nerfpipe.guided.weightmaps import variant_mask
+    times = np.array([0.0, 0.5, 1.0])
+    values = np.zeros((3, 10))
+    values[1:, :] = 1.0                   # every ray after t = 0 has a large sum (a deformation of empty space) ...
+    values[1:, :3] = 1.2                  # ... and three rays a little more (the moving part)
+    everywhere, _ = variant_mask(values, times, _variant("render"), "otsu", 0.0)
+    after, _ = variant_mask(values, times, _variant("render_after_t0"), "otsu", 0.0)
+    assert everywhere[1:].all()                                   # over all frames the split is frame 0 vs the rest
+    assert after[1:, :3].all() and not after[1:, 3:].any() and not after[0].any()
+
+
+def test_per_frame_normalisation_finds_a_small_motion_beside_a_large_one():
+    from nerfpipe.guided.weightmaps import variant_mask
+    times = np.array([0.1, 1.0])
+    values = np.full((2, 8), 0.01)
+    values[1, 2:] = 0.3                   # a little noise everywhere
+    values[0, :2] = 0.2                   # early in a ramp the part has moved a little ...
+    values[1, :2] = 4.0                   # ... late a lot
+    plain, _ = variant_mask(values, times, _variant("render_after_t0"), "otsu", 0.0)
+    normed, _ = variant_mask(values, times, _variant("render_per_frame"), "otsu", 0.0)
+    assert not plain[0].any() and normed[0, :2].all() and not normed[:, 2:].any()
+
+
+def _sweeping_box(data, half=0.3, start=-0.3, travel=0.3):
+    """A dark box (half-size ``half``) swept along x from ``start`` by ``travel`` over time on white, seen from
+    above: the render along each ray at time t, and which rays of frame 0's camera it covers at time t."""
+    from nerfpipe.nerf.cameras import get_rays
+    ground = lambda o, d: o + d * (o[:, 2:] / -d[:, 2:])         # where a ray meets z = 0
+    box = lambda t: (lambda x: ((x[:, 0] - start - travel * t).abs() < half) & (x[:, 1].abs() < half))
+    render = lambda o, d, t: torch.where(box(t)(ground(o, d))[:, None], 0.2, 1.0).expand(-1, 3)
+    o, d = (r.reshape(-1, 3) for r in get_rays(data.H, data.W, data.focal, torch.from_numpy(data.poses[0])))
+    covered = lambda t: box(t)(ground(o, d)).numpy()
+    return render, covered
+
+
+def test_the_colour_variance_marks_the_rays_something_moves_through():
+    from nerfpipe.guided.weightmaps import colour_maps
+    data = _box_scene(times=(0.0, 1.0), h=8, w=8)
+    render, covered = _sweeping_box(data)
+    times = np.linspace(0, 1, 5)
+    values = colour_maps(render, data, times, torch.device("cpu"))["colour"].reshape(2, -1)
+    seen = np.stack([covered(t) for t in times])
+    sometimes = seen.any(axis=0) & ~seen.all(axis=0)
+    assert sometimes.any() and ((values[0] > 0) == sometimes).all() and np.array_equal(values[0], values[1])
+    with pytest.raises(ValueError, match="at least 2 times"):
+        colour_maps(render, data, [0.5], torch.device("cpu"))
+
+
+def test_the_colour_deviation_marks_where_the_moving_part_is_at_each_frame():
+    import dataclasses
+
+    from nerfpipe.guided.weightmaps import colour_maps, variant_mask
+    times = (0.0, 0.5, 1.0)
+    data = _box_scene(times=times, h=16, w=16)
+    render, covered = _sweeping_box(data, half=0.1, start=-0.6, travel=1.2)
+    # the training images are the scene itself at each frame's time: dark where the box is then, white elsewhere
+    truth = np.stack([covered(t) for t in times])
+    data = dataclasses.replace(data, images=np.where(truth[..., None], 0.2, 1.0).reshape(3, 16, 16, 1).repeat(3, -1)
+                               .astype(np.float32))
+    maps = colour_maps(render, data, np.linspace(0, 1, 9), torch.device("cpu"))
+    # the box moves six times its width, so it covers a pixel at no more than 2 of the 9 render times: the median is
+    # white everywhere and the deviation is |0.2 - 1| * sqrt(3) exactly where the box is at the frame's time
+    dev = maps["colour_deviation"].reshape(3, -1)
+    assert np.allclose(dev[truth], 0.8 * np.sqrt(3), atol=1e-6) and np.allclose(dev[~truth], 0.0, atol=1e-6)
+    mask, _ = variant_mask(dev, np.array(times), _variant("colour_deviation"), "otsu", 0.0)
+    assert mask_scores(mask, truth)["iou"] == 1.0
+    swept, _ = variant_mask(maps["colour"].reshape(3, -1), np.array(times), _variant("colour"), "otsu", 0.0)
+    assert mask_scores(swept, truth)["iou"] < 1.0         # the variance marks the whole swept band at every frame
+
+
+def test_otsu_by_hand_on_three_levels():
+    from nerfpipe.guided.weightmaps import otsu_threshold
+    values = np.array([0.0] * 12 + [0.2] * 2 + [4.0] * 2)
+    # splits: {0} | {0.2, 4}: 0.75 * 0.25 * 2.1^2 = 0.827; {0, 0.2} | {4}: 0.875 * 0.125 * (4 - 0.4 / 14)^2 = 1.72
+    assert otsu_threshold(values) == pytest.approx(2.1)
+    assert otsu_threshold(np.array([3.0, 3.0])) == 3.0 and otsu_threshold(np.array([])) == float("inf")

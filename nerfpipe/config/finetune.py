@@ -41,16 +41,52 @@ class ThresholdConfig:
 
 
 @dataclass(frozen=True)
+class MaskVariant:
+    """A moving-region mask: the map it thresholds (``sum``: the report's plain sum of |dx| along the ray;
+    ``render``: |dx| weighted by the render weights; ``colour``: the colour variance over time; ``colour_deviation``:
+    the training colour's distance from the renders' median over time), whether the
+    threshold is chosen over the frames after t = 0 only (frame 0's mask is then empty: nothing has moved yet), and
+    whether each frame's map is first divided by its own maximum."""
+    source: str
+    after_t0: bool = False
+    per_frame: bool = False
+    summary: str = ""
+
+
+# the moving-region masks the delta stage scores (nerfpipe.guided.weightmaps computes them)
+MASK_VARIANTS: dict[str, MaskVariant] = {
+    "report": MaskVariant("sum", summary="the report's: the sum of |dx| along each ray, one threshold over all frames"),
+    "render": MaskVariant("render", summary="|dx| weighted by the render weights (the visible surface's motion)"),
+    "render_after_t0": MaskVariant("render", after_t0=True,
+                                   summary="render-weighted |dx|, the threshold over the frames after t = 0"),
+    "render_per_frame": MaskVariant("render", after_t0=True, per_frame=True,
+                                    summary="render-weighted |dx| over each frame's maximum, frames after t = 0"),
+    "colour": MaskVariant("colour", summary="the colour variance over time of the model's renders along each ray"),
+    "colour_deviation": MaskVariant("colour_deviation", summary="the distance of each training pixel from the median "
+                                    "of the model's renders of its ray over time"),
+}
+
+
+@dataclass(frozen=True)
 class DeltaMapConfig:
-    """Sec. 6: sum of |dx|_1 of the pretrained D-NeRF ``model``'s deformation over ``n_samples`` equally spaced
-    points of each training ray, thresholded into the moving-region mask."""
+    """Sec. 6: the moving-region mask the delta sampler draws from, ``mask`` (a key of :data:`MASK_VARIANTS`), and
+    the ``variants`` scored beside it against the true motion. The |dx| maps come from the pretrained D-NeRF
+    ``model``'s deformation at ``n_samples`` equally spaced points of each training ray; the colour variance from
+    ``colour_model``'s renders at ``colour_times`` times evenly spaced over [0, 1]."""
     model: str = "dnerf"
+    mask: str = spec("render_after_t0", choices=tuple(MASK_VARIANTS))
+    variants: tuple[str, ...] = spec(tuple(MASK_VARIANTS), choices=tuple(MASK_VARIANTS))
     n_samples: int = spec(64, lo=1, hi=4096)
-    # sum: the report's plain sum of |dx| along the ray; render: each point weighted by its volume-rendering weight
-    weighting: Literal["sum", "render"] = "sum"
+    colour_model: str = "tnerf"
+    colour_times: int = spec(8, lo=2, hi=256)
     threshold: ThresholdConfig = spec(default_factory=ThresholdConfig)
     precision: Precision = "auto"
     chunk: int = spec(4096, lo=64, hi=1 << 22)
+
+    def validate(self, path: str) -> None:
+        if self.mask not in self.variants:
+            raise ConfigError(f"{path}.mask: {self.mask!r} is not among {path}.variants {list(self.variants)}; "
+                              f"the mask the sampler uses is scored with the others")
 
 
 @dataclass(frozen=True)

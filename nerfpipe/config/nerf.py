@@ -44,6 +44,7 @@ class FieldConfig:
     deform_depth: int | None = spec(None, lo=1, hi=16)  # dnerf: the deformation MLP
     deform_width: int | None = spec(None, lo=4, hi=2048)
     deform_skips: tuple[int, ...] | None = spec(None, lo=0, hi=15)   # joins PE(x) only, as D-NeRF's code
+    deform_xyz_freqs: int | None = spec(None, lo=0, hi=16)           # dnerf: PE(x) of the deformation (D-NeRF: 10)
     deform_l1: float | None = spec(None, lo=0.0, hi=100.0)            # dnerf: weight of mean |dx|_1 in the loss
     deform_head_init: DeformHeadInit | None = None                    # dnerf: the deformation's output layer
     # planes: texels per side of its xy / xz / yz feature planes, one scale each, and features per plane and scale;
@@ -112,6 +113,9 @@ class NeRFTrainConfig:
     checkpoint_every: int = spec(250, lo=1)
     chunk: int = spec(8192, lo=64, hi=1 << 22)    # rays per chunk when rendering whole images
     one_time_per_batch: bool = False              # dynamic only: all rays of a batch from one frame (official D-NeRF)
+    # dynamic only: for this many steps, batches come from the first step / time_curriculum of the frames in time
+    # order (at least 3), as the official D-NeRF code's precrop_iters_time; 0: off
+    time_curriculum: int = spec(0, lo=0)
     grid_update_every: int = spec(16, lo=1)       # point_sampler occupancy: re-estimate the grid this often
 
 

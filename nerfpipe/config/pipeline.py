@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Mapping
 
 from nerfpipe.config.finetune import (
+    MASK_VARIANTS,
     DeltaMapConfig,
     EvalFinetuneConfig,
     FinetuneEvalConfig,
@@ -95,6 +96,10 @@ def check_all(params: Mapping) -> list[str]:
             raise ConfigError(f"weightmaps.delta.model: {cfg.model!r} is a "
                               f"{members['pretrain'][cfg.model].field!r} field without a deformation; name a "
                               f"dnerf model")
+        colour = kind == "delta" and any(MASK_VARIANTS[v].source.startswith("colour") for v in cfg.variants)
+        if colour and cfg.colour_model not in pretrained:
+            raise ConfigError(f"weightmaps.delta.colour_model: {cfg.colour_model!r} is not a pretrained model "
+                              f"(pretrain.models); defined: {', '.join(pretrained)}")
 
     seeds = load_list("finetune.seeds", params)
     _subset(seeds, pretrain_seeds, "finetune.seeds", "a pretrained seed (pretrain.seeds)")

@@ -36,17 +36,32 @@ class StaticSceneConfig:
     supersample: int = spec(2, lo=1, hi=8)    # s x s samples per pixel, averaged in premultiplied alpha
     test_split: SceneTestSplit = "test"       # file split read as "test" ("val" for the D-NeRF lego)
     white_background: bool = True
+    camera_radius: float = spec(4.0, lo=1.5, hi=20.0)    # procedural: cameras on a sphere of this radius (Blender's 4)
+    arm: Literal["thin", "bucket"] = "thin"              # procedural: the excavator's arm (nerfpipe.scenes.scene)
 
     def validate(self, path: str) -> None:
         _check_scene_source(self.source, f"{path}.source")
 
+    def procedural_kwargs(self) -> dict:
+        """The procedural writer's scene knobs."""
+        return {"camera_radius": self.camera_radius, "arm": self.arm}
+
 
 @dataclass(frozen=True)
 class DynamicSceneConfig(StaticSceneConfig):
-    """As the static scene; procedural train times run 0.0 ... 1.0 evenly, val/test times fall between them."""
+    """As the static scene; procedural train times run 0.0 ... 1.0 evenly, val/test times fall between them; the arm
+    moves by ``motion`` (``sine``: a swing and back, ``cycles`` times; ``ramp``: raised steadily by
+    ``amplitude_deg`` over the sequence)."""
     n_train: int = spec(100, lo=2, hi=1000)
     n_test: int = spec(10, lo=1, hi=1000)
     seed: int = spec(1, lo=0)
+    motion: Literal["sine", "ramp"] = "sine"
+    amplitude_deg: float = spec(30.0, lo=0.0, hi=180.0)
+    cycles: float = spec(1.0, lo=0.0, lo_open=True, hi=20.0)
+
+    def procedural_kwargs(self) -> dict:
+        return {**super().procedural_kwargs(),
+                "motion": {"profile": self.motion, "amplitude_deg": self.amplitude_deg, "cycles": self.cycles}}
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,10 @@ per-run metrics; rendering them is :mod:`nerfpipe.reporting.claims`.
 
 Runs are named as their metrics files say: ``config`` in ``ablate2d``, ``name`` (the member) in ``static`` and
 ``pretrain``, ``<model>-<sampler>`` in ``finetune``.
+
+A comparison on the moving part (a ``*_moving`` metric) is judged only where its baseline (``b``) reconstructs the
+moving part: its moving-pixel PSNR reaches the report's ``moving_floor_db`` on every seed; elsewhere the verdict is
+"not testable here", with the numbers.
 """
 from __future__ import annotations
 
@@ -81,16 +85,40 @@ def paired(runs: pd.DataFrame, group: str, a: str, b: str, metric: str) -> verdi
 
 @dataclass(frozen=True)
 class Judgement:
-    verdict: str                                   # holds / does not hold / within noise / not run
+    verdict: str                   # holds / does not hold / within noise / not run / not testable here
     differences: tuple[tuple[str, verdicts.Difference], ...]     # (what, difference) behind the verdict
+    note: str = ""                 # why a comparison is not testable
 
 
-def judge(check: Comparison, runs: pd.DataFrame) -> Judgement:
-    """The verdict of one comparison on the runs of its group (``not run`` when a run it names is absent)."""
+MOVING_BASELINE_METRIC = "psnr_moving"
+
+
+def moving_part_testable(check: Comparison, runs: pd.DataFrame, floor_db: float | None) -> tuple[bool, str]:
+    """Whether a comparison on the moving part may be judged: its baseline's moving-pixel PSNR reaches
+    ``floor_db`` on every seed (``floor_db`` None: no such rule). Returns (testable, the numbers when not)."""
+    if floor_db is None or not isinstance(check, Check) or not check.metric.endswith("_moving"):
+        return True, ""
+    col = NAME_COLUMN[check.group]
+    base = runs.loc[runs[col] == check.b, MOVING_BASELINE_METRIC] if MOVING_BASELINE_METRIC in runs else pd.Series()
+    base = base.dropna()
+    if not base.empty and float(base.min()) >= floor_db:
+        return True, ""
+    seen = "no moving pixels scored" if base.empty else (
+        f"{base.min():.2f}" + (f"-{base.max():.2f}" if base.max() > base.min() else "") + " dB")
+    return False, f"`{check.b}` reconstructs no moving part here: moving-pixel PSNR {seen} < {floor_db:g} dB"
+
+
+def judge(check: Comparison, runs: pd.DataFrame, moving_floor_db: float | None = None) -> Judgement:
+    """The verdict of one comparison on the runs of its group (``not run`` when a run it names is absent, ``not
+    testable here`` when it is about a moving part its baseline does not reconstruct)."""
     col = NAME_COLUMN[check.group]
     present = set(runs[col]) if not runs.empty and col in runs else set()
     if not set(check.runs) <= present or (not runs.empty and check.metric not in runs):
         return Judgement("not run", ())
+    testable, why = moving_part_testable(check, runs, moving_floor_db)
+    if not testable:
+        d = paired(runs, check.group, check.a, check.b, check.metric)
+        return Judgement("not testable here", ((f"{check.a} - {check.b}", d),), why)
     if isinstance(check, Chain):
         steps = tuple((f"{b} - {a}", paired(runs, check.group, b, a, check.metric))
                       for a, b in zip(check.names, check.names[1:]))

@@ -5,8 +5,14 @@
   smaller), raised to ``exponent``; a block N times worse is drawn N^exponent times as often.
 - Delta map (Sec. 6): for every training pixel, the sum over ``n`` equally spaced points of its ray of the L1 norm
   of the D-NeRF deformation dx at the frame's time; a threshold on it gives the moving-region mask. The deformation
-  is unconstrained in empty space, so the plain sum can be large on every ray; ``weighting="render"`` weights each
-  point by its volume-rendering weight at that time instead (the expected |dx| where the ray meets matter).
+  is unconstrained in empty space, so the plain sum can be large on every ray; weighting each point by its
+  volume-rendering weight at that time instead gives the expected |dx| where the ray meets matter.
+- Colour variance (beyond the report): the variance over times of a pretrained model's colour along each training
+  ray: where something moves through a ray its colour changes (any dynamic model, T-NeRF too).
+- Mask variants (:data:`MASK_VARIANTS`): which map, and which threshold rule turns it into the mask: over every
+  frame (the report), or over the frames after t = 0 only (D-NeRF's dx is 0 at t = 0 by construction, so a
+  threshold over all frames can split frame 0 from the rest), optionally with each frame's map divided by its own
+  maximum.
 
 Arrays are per training pixel in the RayBank's frame-major order (frame, row, column), flattened.
 """
@@ -18,11 +24,27 @@ from typing import Callable
 import numpy as np
 import torch
 
+from nerfpipe.config.finetune import MaskVariant
 from nerfpipe.data.loader import SceneData
 from nerfpipe.nerf.cameras import frame_rays
 from nerfpipe.nerf.render import compute_weights, ray_aabb
 
 THRESHOLD_METHODS = ("otsu", "quantile", "absolute")
+
+
+def variant_mask(values: np.ndarray, times: np.ndarray, variant: MaskVariant, method: str,
+                 value: float) -> tuple[np.ndarray, float]:
+    """The mask (N, P) bool of a per-frame map ``values`` (N, P) and the threshold used, by the variant's rule."""
+    values = np.asarray(values, dtype=np.float64)
+    if variant.per_frame:
+        peak = values.max(axis=1, keepdims=True)
+        values = np.divide(values, peak, out=np.zeros_like(values), where=peak > 0)
+    pool = values[np.asarray(times) > 0] if variant.after_t0 else values
+    level = threshold_value(pool.reshape(-1) if pool.size else values.reshape(-1), method, value)
+    mask = values > level
+    if variant.after_t0:
+        mask[np.asarray(times) <= 0] = False
+    return mask, level
 
 
 def block_mean(values: np.ndarray, patch: int) -> np.ndarray:
@@ -106,14 +128,53 @@ def delta_map(deformation: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
     return torch.cat(out).numpy().astype(np.float64)
 
 
+@torch.no_grad()
+def colour_maps(render: Callable[[torch.Tensor, torch.Tensor, float], torch.Tensor], data: SceneData,
+                times: np.ndarray, device: torch.device, *, chunk: int = 4096) -> dict[str, np.ndarray]:
+    """Two (N*H*W,) maps from the colour ``render(rays_o (R, 3), rays_d (R, 3), t) -> rgb (R, 3)`` gives along each
+    training ray at every one of ``times``: ``colour``, the variance over the times (mean over the channels), large
+    where something moves through the ray at some time; ``colour_deviation``, the distance of the ray's training
+    colour from the median of those renders, large where something other than the ray's usual content is in it at
+    the frame's own time (the moving part covers a pixel for less than half the sequence)."""
+    if len(times) < 2:
+        raise ValueError(f"the colour maps need at least 2 times, got {len(times)}")
+    rays_o, rays_d = frame_rays(data.poses, data.H, data.W, data.focal, device)
+    variance, deviation = [], []
+    for f in range(len(data)):
+        o, d = rays_o[f].reshape(-1, 3), rays_d[f].reshape(-1, 3)
+        seen = torch.from_numpy(np.ascontiguousarray(data.images[f], dtype=np.float32)).reshape(-1, 3)
+        for start in range(0, o.shape[0], chunk):
+            oc, dc = o[start:start + chunk], d[start:start + chunk]
+            rgb = torch.stack([render(oc, dc, float(t)).float() for t in times]).cpu()      # (K, R, 3)
+            variance.append(rgb.var(dim=0, unbiased=False).mean(dim=-1))
+            deviation.append((seen[start:start + chunk] - rgb.median(dim=0).values).norm(dim=-1))
+    return {"colour": torch.cat(variance).numpy().astype(np.float64),
+            "colour_deviation": torch.cat(deviation).numpy().astype(np.float64)}
+
+
+def otsu_threshold(values: np.ndarray) -> float:
+    """Otsu's threshold computed exactly (no histogram): of every split of the sorted values between two distinct
+    values, the one with the largest between-class variance w0 w1 (m0 - m1)^2; the midpoint of that gap. (A
+    histogram's threshold is a bin centre, so values in that bin just above it land on the wrong side.)"""
+    v = np.sort(np.asarray(values, dtype=np.float64).reshape(-1))
+    if v.size == 0:
+        return math.inf
+    if v[0] == v[-1]:
+        return float(v[-1])                                   # one value: nothing is above it
+    cut = np.nonzero(np.diff(v) > 0)[0]                       # split after index k: v[:k+1] | v[k+1:]
+    n = v.size
+    below = np.cumsum(v)[cut]
+    w0 = (cut + 1) / n
+    m0 = below / (cut + 1)
+    m1 = (v.sum() - below) / (n - cut - 1)
+    k = cut[int(np.argmax(w0 * (1 - w0) * (m0 - m1) ** 2))]
+    return float((v[k] + v[k + 1]) / 2)
+
+
 def threshold_value(values: np.ndarray, method: str, value: float) -> float:
     """The mask threshold: Otsu's on ``values``; their ``value`` quantile (0 < value < 1); or ``value`` itself."""
     if method == "otsu":
-        from skimage.filters import threshold_otsu
-        finite = values[np.isfinite(values)]
-        if finite.size == 0 or finite.min() == finite.max():
-            return float(finite.max()) if finite.size else math.inf      # one value: nothing is above it
-        return float(threshold_otsu(finite))
+        return otsu_threshold(np.asarray(values)[np.isfinite(values)])
     if method == "quantile":
         if not 0 < value < 1:
             raise ValueError(f"a quantile threshold must lie in (0, 1), got {value}")

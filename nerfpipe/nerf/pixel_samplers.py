@@ -103,6 +103,48 @@ class OneFrameSampler(PixelSampler):
                                                              generator=self.generator)
 
 
+class TimeCurriculumSampler(PixelSampler):
+    """The official D-NeRF code's time curriculum (``precrop_iters_time``): for the first ``steps`` batches, pixels
+    come only from the first max(3, step / steps * N) frames in time order (the frames the deformation can reach
+    from t = 0 so far), then from all; each batch from one frame as there, or uniformly over those frames."""
+
+    kind = "time_curriculum"
+
+    def __init__(self, frame_times: torch.Tensor | np.ndarray, pixels_per_frame: int, batch: int, steps: int,
+                 generator: torch.Generator, device: torch.device | str = "cpu", one_frame: bool = False):
+        order = torch.argsort(torch.as_tensor(np.asarray(frame_times, np.float64)), stable=True)
+        super().__init__(len(order) * pixels_per_frame, batch, generator, device)
+        if steps < 1:
+            raise ValueError(f"the curriculum needs steps >= 1, got {steps}")
+        self.order, self.n_frames, self.pixels_per_frame = order, len(order), pixels_per_frame
+        self.steps, self.one_frame, self.step = steps, one_frame, 0
+
+    def frames_open(self) -> int:
+        """How many frames (from t = 0) the next batch may draw from."""
+        if self.step >= self.steps:
+            return self.n_frames
+        return min(self.n_frames, max(3, int(self.step / self.steps * self.n_frames)))
+
+    def _draw(self) -> torch.Tensor:
+        k = self.frames_open()
+        self.step += 1
+        if self.one_frame:
+            rank = torch.randint(k, (1,), generator=self.generator).expand(self.batch)
+        else:
+            rank = torch.randint(k, (self.batch,), generator=self.generator)
+        return self.order[rank] * self.pixels_per_frame + torch.randint(self.pixels_per_frame, (self.batch,),
+                                                                        generator=self.generator)
+
+    def describe(self) -> dict:
+        return {**super().describe(), "curriculum_steps": self.steps}
+
+    def state(self) -> dict:
+        return {"step": self.step}
+
+    def restore(self, state: dict) -> None:
+        self.step = int(state.get("step", 0))
+
+
 def _split(batch: int, uniform_fraction: float) -> tuple[int, int]:
     if not 0.0 <= uniform_fraction <= 1.0:
         raise ValueError(f"uniform_fraction must be in [0, 1], got {uniform_fraction}")

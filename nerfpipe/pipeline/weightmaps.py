@@ -3,13 +3,15 @@ MSE-patch map or the delta map and its moving-region mask, into runs/weightmaps/
 samplers read and info.json), with their figures and, for the mask, its scores against the true motion."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 
-from nerfpipe.config.finetune import DeltaMapConfig, MSEMapConfig
+from nerfpipe.config.finetune import MASK_VARIANTS, DeltaMapConfig, MSEMapConfig
 from nerfpipe.config.scenes import SceneLoadConfig
 from nerfpipe.core.files import write_json
 from nerfpipe.core.measure import peak_rss_mb
@@ -17,7 +19,7 @@ from nerfpipe.core.params import ConfigError
 from nerfpipe.core.runtime import autocast, pick_device, resolve_precision
 from nerfpipe.data.from_config import load_split
 from nerfpipe.data.models import load_model
-from nerfpipe.guided.weightmaps import delta_map, mask_scores, mse_weights, threshold_value
+from nerfpipe.guided.weightmaps import colour_maps, delta_map, mask_scores, mse_weights, variant_mask
 from nerfpipe.nerf.model import render_views
 from nerfpipe.pipeline import paths
 from nerfpipe.pipeline.paths import RunLayout
@@ -55,43 +57,78 @@ def mse_map(seed: int, cfg: MapRun) -> dict:
     return info
 
 
-def delta_mask(seed: int, cfg: MapRun) -> dict:
-    """Sec. 6: per training pixel the sum of |dx|_1 of the pretrained D-NeRF's deformation over equally spaced
-    points of its ray (``delta.npy``), thresholded into the moving-region mask (``mask.npy``); scored against the
-    ground-truth motion masks where the scene has them (``metrics/weightmaps/delta-<seed>.json``)."""
-    device = pick_device()
-    model, _ = load_model(RunLayout.of("pretrain", cfg.map.model, seed).out, device)
+MAP_LABELS = {"sum": "sum |dx|_1", "render": "render-weighted |dx|_1", "colour": "colour variance over time",
+              "colour_deviation": "|training colour - median render|"}
+
+
+def _source_map(source: str, seed: int, cfg: DeltaMapConfig, train, device) -> np.ndarray | dict[str, np.ndarray]:
+    """The per-pixel map a mask variant thresholds (:data:`nerfpipe.config.finetune.MASK_VARIANTS`); both colour
+    maps at once for either colour source."""
+    if source in ("colour", "colour_deviation"):
+        model, _ = load_model(RunLayout.of("pretrain", cfg.colour_model, seed).out, device)
+        model.train(False)
+
+        def render(o, d, t):
+            return model.render_rays(o, d, near=train.near, far=train.far,
+                                     times=None if not model.uses_time else torch.full((o.shape[0], 1), t, device=device),
+                                     perturb=False, white_background=train.white_background,
+                                     precision=cfg.precision)["coarse"]["rgb"]
+        return colour_maps(render, train, np.linspace(0.0, 1.0, cfg.colour_times), device, chunk=cfg.chunk)
+    model, _ = load_model(RunLayout.of("pretrain", cfg.model, seed).out, device)
     if not hasattr(model.coarse, "deformation"):
-        raise ConfigError(f"weightmaps.delta.model: {cfg.map.model!r} is a {model.cfg.field!r} field, which has no "
+        raise ConfigError(f"weightmaps.delta.model: {cfg.model!r} is a {model.cfg.field!r} field, which has no "
                           f"deformation; name a pretrained dnerf model")
-    train = load_split(cfg.data, paths.scene_dir("dynamic"), "train", dynamic=True)
     bound = model.cfg.scene_bound if model.cfg.point_sampler == "occupancy" else None
-    t0 = time.perf_counter()
-    density = model.coarse.density if cfg.map.weighting == "render" else None
-    precision = resolve_precision(cfg.map.precision, device)
-    with autocast(device, precision):
-        delta = delta_map(model.coarse.deformation, train, cfg.map.n_samples, device, bound=bound,
-                          chunk=cfg.map.chunk, density=density)
-    level = threshold_value(delta, cfg.map.threshold.method, cfg.map.threshold.value)
-    mask = delta > level
-    seconds = time.perf_counter() - t0
+    density = model.coarse.density if source == "render" else None
+    with autocast(device, cfg.precision):
+        return delta_map(model.coarse.deformation, train, cfg.n_samples, device, bound=bound, chunk=cfg.chunk,
+                         density=density)
+
+
+def delta_mask(seed: int, cfg: MapRun) -> dict:
+    """Sec. 6: the moving-region masks of every scored variant (the report's: the sum of |dx|_1 of the pretrained
+    D-NeRF's deformation over equally spaced points of each ray, one threshold; and what makes it work), each scored
+    against the ground-truth motion masks where the scene has them; the sampler's (``weightmaps.delta.mask``) is
+    ``mask.npy``, its map ``delta.npy`` (``metrics/weightmaps/delta-<seed>.json`` holds every variant's scores)."""
+    device = pick_device()
+    m = cfg.map
+    m = dataclasses.replace(m, precision=resolve_precision(m.precision, device))
+    train = load_split(cfg.data, paths.scene_dir("dynamic"), "train", dynamic=True)
+    n, size = len(train), train.H * train.W
+    maps, seconds = {}, {}
+    for source in dict.fromkeys(MASK_VARIANTS[v].source for v in m.variants):
+        if source in maps:                  # the colour maps come from one pass of renders
+            continue
+        t0 = time.perf_counter()
+        got = _source_map(source, seed, m, train, device)
+        for name, values in (got.items() if isinstance(got, dict) else ((source, got),)):
+            maps[name] = values.reshape(n, size)
+            seconds[name] = time.perf_counter() - t0
+    variants = {}
+    for name in m.variants:
+        variant = MASK_VARIANTS[name]
+        t0 = time.perf_counter()
+        mask, level = variant_mask(maps[variant.source], train.times, variant, m.threshold.method, m.threshold.value)
+        scores = {"threshold": level, "mask_fraction": float(mask.mean()),
+                  "seconds": seconds[variant.source] + time.perf_counter() - t0}
+        if train.masks is not None:
+            scores.update({k: v for k, v in mask_scores(mask, train.masks).items() if k != "mask_fraction"})
+        variants[name] = (mask, scores)
+    mask, chosen = variants[m.mask]
     out = paths.weightmap_dir("delta", seed)
     out.mkdir(parents=True, exist_ok=True)
+    delta = maps[MASK_VARIANTS[m.mask].source].reshape(-1)
     np.save(out / "delta.npy", delta.astype(np.float32))
-    np.save(out / "mask.npy", mask)
-    scores = {"threshold": level, "mask_fraction": float(mask.mean())}
-    if train.masks is not None:
-        scores.update(mask_scores(mask, train.masks))
-    info = {"model": cfg.map.model, "seed": seed, "n_samples": cfg.map.n_samples, "weighting": cfg.map.weighting,
-            "method": cfg.map.threshold.method, "map_precision": precision, **scores, "map_seconds": seconds,
-            "peak_rss_mb": peak_rss_mb()}
+    np.save(out / "mask.npy", mask.reshape(-1))
+    info = {"model": m.model, "seed": seed, "mask": m.mask, "n_samples": m.n_samples, "method": m.threshold.method,
+            "map_precision": m.precision, **chosen, "map_seconds": chosen["seconds"], "peak_rss_mb": peak_rss_mb(),
+            "variants": {name: scores for name, (_, scores) in variants.items()}}
     write_json(info, out / "info.json")
-    write_json({k: v for k, v in info.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
-               paths.metrics_file("weightmaps", f"delta-{seed}"))
-    plot_delta_map(delta.reshape(len(train), train.H, train.W), mask.reshape(len(train), train.H, train.W),
-                   train.images, None if train.masks is None else train.masks,
-                   paths.figure_dir("weightmaps") / f"delta-{seed}.png", seed=seed, scores=scores)
-    iou = scores.get("iou", math.nan)
-    print(f"weightmap_delta@{seed}: threshold {level:.4g}, mask {100 * mask.mean():.2f} % of pixels, "
-          f"IoU {iou:.3f} in {seconds:.1f} s")
+    write_json({k: v for k, v in info.items() if k != "map_precision"}, paths.metrics_file("weightmaps", f"delta-{seed}"))
+    plot_delta_map(delta.reshape(n, train.H, train.W), mask.reshape(n, train.H, train.W), train.images,
+                   train.masks, paths.figure_dir("weightmaps") / f"delta-{seed}.png", seed=seed, scores=chosen,
+                   variant=m.mask, map_label=MAP_LABELS[MASK_VARIANTS[m.mask].source])
+    print(f"weightmap_delta@{seed}: " + ", ".join(
+        f"{name} IoU {s.get('iou', math.nan):.3f} ({100 * s['mask_fraction']:.1f} %, {s['seconds']:.1f} s)"
+        for name, (_, s) in variants.items()))
     return info

@@ -13,11 +13,14 @@ def quote(claim: Claim) -> str:
     return f"> {claim.quote} ({claim.section})"
 
 
-def check_line(check: Comparison, runs: pd.DataFrame) -> str:
+def check_line(check: Comparison, runs: pd.DataFrame, moving_floor_db: float | None = None) -> str:
     """``- <label>: **<verdict>** (<the differences>).``"""
-    j = judge(check, runs)
+    j = judge(check, runs, moving_floor_db)
     if j.verdict == "not run":
         return f"- {check.label}: not run (this run has no `{'`, `'.join(check.runs)}` in metrics/{check.group})."
+    if j.verdict == "not testable here":
+        return (f"- {check.label}: **not testable here** ({j.note}; the difference would be "
+                f"{verdicts.fmt(j.differences[0][1], check.metric)}).")
     if isinstance(check, Chain):
         detail = "; ".join(f"{what}: {verdicts.fmt(d, check.metric)}" for what, d in j.differences)
     elif isinstance(check, Worst):
@@ -28,6 +31,7 @@ def check_line(check: Comparison, runs: pd.DataFrame) -> str:
     return f"- {check.label}: **{j.verdict}** ({detail})."
 
 
-def render_claim(claim: Claim, runs: pd.DataFrame) -> list[str]:
-    """The quote and a verdict line per comparison."""
-    return [quote(claim), "", *(check_line(c, runs) for c in claim.checks), ""]
+def render_claim(claim: Claim, runs: pd.DataFrame, moving_floor_db: float | None = None) -> list[str]:
+    """The quote and a verdict line per comparison (``moving_floor_db``: see
+    :func:`nerfpipe.evaluation.claims.moving_part_testable`)."""
+    return [quote(claim), "", *(check_line(c, runs, moving_floor_db) for c in claim.checks), ""]

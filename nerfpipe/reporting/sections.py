@@ -14,11 +14,11 @@ import pandas as pd
 from nerfpipe.config.report import ReportConfig
 from nerfpipe.core.files import read_json
 from nerfpipe.evaluation import verdicts
-from nerfpipe.evaluation.claims import CLAIMS, paired
+from nerfpipe.evaluation.claims import CLAIMS, Check, paired
 from nerfpipe.evaluation.reference import SOURCE, TABLE1, TABLE1_NO_PE_DROP_DB
 from nerfpipe.image.metrics import METRICS, REPORT_PSNR_OFFSET_DB, perceptual_names
 from nerfpipe.reporting import overview
-from nerfpipe.reporting.claims import quote, render_claim
+from nerfpipe.reporting.claims import check_line, quote, render_claim
 from nerfpipe.reporting.inputs import Inputs
 from nerfpipe.reporting.markdown import markdown_table, ratio_phrase
 
@@ -135,7 +135,7 @@ def _point_sampler_lines(t: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
     return out + [""]
 
 
-def dynamic_section(inp: Inputs) -> list[str]:
+def dynamic_section(inp: Inputs, moving_floor_db: float | None = None) -> list[str]:
     t = inp.table("pretrain")
     if t is None:
         return ["_Dynamic pretrain table not found._", ""]
@@ -146,11 +146,11 @@ def dynamic_section(inp: Inputs) -> list[str]:
                               *perceptual, "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray"],
                           {"train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1},
                           pm=("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", *perceptual)), ""]
-    out += render_claim(CLAIMS["dynamic"], runs)
+    out += render_claim(CLAIMS["dynamic"], runs, moving_floor_db)
     out += ["The report judged this on the real D-NeRF lego; the procedural scene's arm moves more than lego's "
             "shovel, which is where a deformation field should help.", ""]
     if not runs.empty:
-        out += _dnerf_variant_lines(t, runs)
+        out += _dnerf_variant_lines(t, runs, moving_floor_db)
     out += ["![training curves](figures/pretrain/curves.png)", "", "![test frame](figures/pretrain/views.png)", "",
             "![speed vs accuracy](figures/pretrain/speed_accuracy.png)", "",
             "Time sweeps from a fixed camera: "
@@ -158,7 +158,7 @@ def dynamic_section(inp: Inputs) -> list[str]:
     return out
 
 
-def _dnerf_variant_lines(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
+def _dnerf_variant_lines(table: pd.DataFrame, runs: pd.DataFrame, moving_floor_db: float | None) -> list[str]:
     """Every other D-NeRF member (e.g. fewer time frequencies) against the report's ``dnerf`` and T-NeRF, paired
     by seed."""
     trained = set(runs["name"])
@@ -171,8 +171,8 @@ def _dnerf_variant_lines(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
         for other, verb in (("dnerf", "beats the report's D-NeRF"), ("tnerf", "beats T-NeRF")):
             for metric, label in (("psnr", "PSNR"), ("ssim", "SSIM"), ("psnr_moving", "moving-pixel PSNR")):
                 if metric in runs:
-                    d = paired(runs, "pretrain", name, other, metric)
-                    out.append(_line(f"`{name}` {verb} in {label}", verdicts.better(d), d, metric))
+                    out.append(check_line(Check(f"`{name}` {verb} in {label}", "pretrain", name, other, metric),
+                                          runs, moving_floor_db))
         out.append("")
     return out
 
@@ -188,7 +188,7 @@ def _ft_runs(inp: Inputs) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def finetune_section(inp: Inputs) -> list[str]:
+def finetune_section(inp: Inputs, moving_floor_db: float | None = None) -> list[str]:
     t = inp.table("finetune")
     if t is None:
         return ["_Fine-tuning table not found._", ""]
@@ -210,22 +210,66 @@ def finetune_section(inp: Inputs) -> list[str]:
                    f"{first['psnr']:.2f} -> {last['psnr']:.2f} dB ({last['psnr'] - first['psnr']:+.2f} dB): the "
                    f"comparison is {'not ' if last['psnr'] > first['psnr'] else ''}made on a plateau.")
     out.append("")
-    delta = inp.runs("weightmaps")
-    if not delta.empty and "iou" in delta:
-        out += ["The delta-guided mask (the D-NeRF deformation summed along each training ray, thresholded) against "
-                "the ground-truth moving pixels of the training frames:", "",
-                markdown_table(delta, ["seed", "method", "threshold", "mask_fraction", "iou", "precision", "recall",
-                                       "map_seconds"],
-                               {"threshold": 3, "mask_fraction": 4, "iou": 3, "precision": 3, "recall": 3,
-                                "map_seconds": 1}), ""]
+    variants = mask_table(inp)
+    if not variants.empty:
+        chosen = variants.loc[variants["sampler's"], "variant"].iloc[0] if variants["sampler's"].any() else "n/a"
+        scored = "iou" in variants and variants["iou"].notna().any()
+        best = variants.loc[variants["iou"].idxmax(), "variant"] if scored else None
+        rank = ("the best by IoU" if best == chosen else
+                f"`{best}` has the best IoU" if best is not None else "no ground-truth motion to rank them")
+        out += ["The moving-region masks against the ground-truth moving pixels of the training frames, mean over the "
+                f"seeds of the weight maps (the delta sampler draws from `{chosen}`: {rank}; the report's own recipe "
+                "is `report`):", "",
+                markdown_table(variants, ["variant", "recipe", "seeds", "iou", "precision", "recall", "mask_fraction",
+                                          "seconds"],
+                               {"iou": 3, "precision": 3, "recall": 3, "mask_fraction": 4, "seconds": 1},
+                               pm=("iou",)), ""]
     for key in ("mse_psnr", "mse_detail", "delta_psnr", "delta_sharper"):
-        out += render_claim(CLAIMS[key], runs)
+        if key == "delta_psnr":
+            out += mask_lines(inp)
+        out += render_claim(CLAIMS[key], runs, moving_floor_db)
     out += ["![curves](figures/finetune/curves.png)", "",
             "![MSE weight map](figures/weightmaps/mse-0.png)", "", "![delta map](figures/weightmaps/delta-0.png)", ""]
     for model in dict.fromkeys(t["model"]):
         out += [f"![{model} frames](figures/finetune/{model}_frames.png)", "",
                 f"![{model} crops](figures/finetune/{model}_crops.png)", ""]
     return out
+
+
+def mask_table(inp: Inputs) -> pd.DataFrame:
+    """One row per scored mask variant: IoU (mean ± std over seeds), precision, recall, mask fraction, seconds."""
+    from nerfpipe.config.finetune import MASK_VARIANTS
+    records = inp.runs("weightmaps")
+    if records.empty or "variants" not in records:
+        return pd.DataFrame()
+    rows = [{"variant": name, "seed": r["seed"], "sampler's": name == r.get("mask"), **scores}
+            for r in records.to_dict("records") if isinstance(r.get("variants"), dict)
+            for name, scores in r["variants"].items()]
+    table = pd.DataFrame(rows)
+    out = []
+    for name, grp in table.groupby("variant", sort=False):
+        recipe = MASK_VARIANTS[name].summary.replace("|", "\\|") if name in MASK_VARIANTS else ""   # in a table cell
+        row = {"variant": name, "recipe": recipe,
+               "seeds": len(grp), "sampler's": bool(grp["sampler's"].any())}
+        for k in ("iou", "precision", "recall", "mask_fraction", "seconds"):
+            if k in grp:
+                row[k] = float(grp[k].mean())
+        row["iou_std"] = float(grp["iou"].std(ddof=1)) if "iou" in grp and len(grp) > 1 else math.nan
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def mask_lines(inp: Inputs) -> list[str]:
+    """The delta sampler's mask beside its verdicts: how well it finds the moving part, how much it covers."""
+    records = inp.runs("weightmaps")
+    if records.empty or "mask_fraction" not in records:
+        return []
+    iou = records["iou"].dropna() if "iou" in records else pd.Series(dtype=float)
+    found = (f"IoU {iou.mean():.2f} against the true moving pixels (seeds: "
+             + ", ".join(f"{v:.2f}" for v in iou) + "), " if not iou.empty else "no ground-truth motion, ")
+    return [f"The delta sampler's mask (`{records['mask'].iloc[0] if 'mask' in records else 'n/a'}`), beside its "
+            f"verdicts: {found}covering {100 * records['mask_fraction'].mean():.1f} % of the training pixels; the "
+            f"inside half of every batch draws from those.", ""]
 
 
 MEMORY_BUDGET_MB = 2048
@@ -380,9 +424,10 @@ SECTIONS = (
     Section("2D fit: positional-encoding ablation (report Table 1)",
             lambda inp, cfg: ablation_section(inp, cfg.dpi, cfg.figure_width)),
     Section("Static NeRF (report Sec. 3)", lambda inp, cfg: static_section(inp)),
-    Section("Dynamic NeRF pretraining: T-NeRF and D-NeRF (report Sec. 4)", lambda inp, cfg: dynamic_section(inp)),
+    Section("Dynamic NeRF pretraining: T-NeRF and D-NeRF (report Sec. 4)",
+            lambda inp, cfg: dynamic_section(inp, cfg.moving_floor_db)),
     Section("Guided ray sampling: MSE-patch and delta-guided fine-tuning (report Secs. 5-6)",
-            lambda inp, cfg: finetune_section(inp)),
+            lambda inp, cfg: finetune_section(inp, cfg.moving_floor_db)),
     Section("Speed against accuracy, across the pipeline",
             lambda inp, cfg: speed_section(inp, cfg.psnr_levels, cfg.dpi, cfg.figure_width)),
     Section("Stability: where methods fail", lambda inp, cfg: stability_section(inp)),

@@ -45,9 +45,11 @@ def plot_mse_map(weights: np.ndarray, images: np.ndarray, out: str | Path, *, se
 
 
 def plot_delta_map(delta: np.ndarray, mask: np.ndarray, images: np.ndarray, truth: np.ndarray | None,
-                   out: str | Path, *, seed: int, scores: dict, frames: int = 2) -> None:
-    """Figs. 13-14: for a few frames, the delta map (sum of |dx|_1 along each ray) and the mask in green over the
-    frame (with the ground-truth moving pixels outlined in red, where the scene has them)."""
+                   out: str | Path, *, seed: int, scores: dict, frames: int = 2, variant: str = "report",
+                   map_label: str = "sum |dx|_1") -> None:
+    """Figs. 13-14: for a few frames, the map the mask ``variant`` thresholds (the report's: the sum of |dx|_1
+    along each ray; ``map_label`` names it) and the mask in green over the frame (with the ground-truth moving
+    pixels outlined in red, where the scene has them)."""
     picks = _busiest(delta, frames)
     fig, axes = plt.subplots(len(picks), 3, figsize=(10, 3.3 * len(picks)), squeeze=False)
     vmax = float(np.quantile(delta, 0.999)) or 1.0
@@ -55,8 +57,8 @@ def plot_delta_map(delta: np.ndarray, mask: np.ndarray, images: np.ndarray, trut
         row[0].imshow(np.clip(images[f], 0, 1))
         row[0].set_title(f"training frame {f}", fontsize=9)
         im = row[1].imshow(delta[f], cmap="viridis", vmin=0, vmax=vmax)
-        fig.colorbar(im, ax=row[1], fraction=0.046, pad=0.04, label="sum |dx|_1")
-        row[1].set_title("delta map", fontsize=9)
+        fig.colorbar(im, ax=row[1], fraction=0.046, pad=0.04, label=map_label)
+        row[1].set_title(f"map of the `{variant}` mask", fontsize=9)
         overlay = images[f].copy()
         overlay[mask[f]] = 0.35 * overlay[mask[f]] + 0.65 * np.array([0.1, 0.85, 0.2])
         row[2].imshow(np.clip(overlay, 0, 1))
@@ -68,6 +70,6 @@ def plot_delta_map(delta: np.ndarray, mask: np.ndarray, images: np.ndarray, trut
     iou = scores.get("iou", math.nan)
     note = f"IoU {iou:.2f}, precision {scores['precision']:.2f}, recall {scores['recall']:.2f}" if not math.isnan(
         iou) else "no ground-truth masks"
-    fig.suptitle(f"Delta map and moving-region mask (report Sec. 6, Figs. 13-14), seed {seed}: {note}", fontsize=10)
+    fig.suptitle(f"Moving-region mask `{variant}` (report Sec. 6, Figs. 13-14), seed {seed}: {note}", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     save(fig, out)

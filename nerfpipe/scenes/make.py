@@ -1,4 +1,4 @@
-"""Stage logic for make_static_scene / make_dynamic_scene: render the procedural scene, or point at real data."""
+"""What make_scene@<group> does: render the procedural scene, or point at real data."""
 from __future__ import annotations
 
 import os
@@ -22,7 +22,7 @@ def make_scene(cfg: StaticSceneConfig | DynamicSceneConfig, out_dir: str | Path,
     if cfg.source == PROCEDURAL:
         return write_procedural_scene(out, dynamic=dynamic, resolution=cfg.resolution, n_train=cfg.n_train,
                                       n_val=cfg.n_val, n_test=cfg.n_test, seed=cfg.seed,
-                                      supersample=cfg.supersample, progress=progress)
+                                      supersample=cfg.supersample, progress=progress, **cfg.procedural_kwargs())
     src = Path(cfg.source).resolve()
     # check the real data now (JSON, times, one image per split) so a broken source fails here, not in training
     counts = {}

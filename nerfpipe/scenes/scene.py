@@ -34,14 +34,19 @@ class Material:
 
 @dataclass(frozen=True)
 class Motion:
-    """Rigid swing of a part about a hinge: angle(t) = rest + amplitude * sin(2 pi cycles t), radians."""
+    """Rigid swing of a part about a hinge, radians: ``sine``: angle(t) = rest + amplitude * sin(2 pi cycles t)
+    (back at the rest pose every half cycle); ``ramp``: angle(t) = rest + amplitude * t (away from the rest pose at
+    every t > 0, as a part raised once over the sequence)."""
     hinge: tuple[float, float, float]
     axis: tuple[float, float, float]
     rest: float
     amplitude: float
     cycles: float = 1.0
+    profile: str = "sine"
 
     def angle(self, t: float) -> float:
+        if self.profile == "ramp":
+            return self.rest + self.amplitude * float(t)
         return self.rest + self.amplitude * math.sin(2 * math.pi * self.cycles * float(t))
 
     def transform(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -52,9 +57,10 @@ class Motion:
 
     def record(self) -> dict:
         return {"hinge_point": list(self.hinge), "axis": list(self.axis),
-                "angle_formula": "angle(t) = rest + amplitude * sin(2*pi*cycles*t) [radians]; "
+                "angle_formula": ("angle(t) = rest + amplitude * t" if self.profile == "ramp" else
+                                  "angle(t) = rest + amplitude * sin(2*pi*cycles*t)") + " [radians]; "
                                  "x(t) = R(axis, angle(t)) @ (x0 - hinge_point) + hinge_point, x0 = modelled pose",
-                "rest": self.rest, "amplitude": self.amplitude, "cycles": self.cycles}
+                "profile": self.profile, "rest": self.rest, "amplitude": self.amplitude, "cycles": self.cycles}
 
 
 @dataclass(frozen=True)
@@ -260,8 +266,17 @@ def default_lights() -> tuple[Light, ...]:
     return (Light(tuple(key / np.linalg.norm(key)), 0.75), Light(tuple(fill / np.linalg.norm(fill)), 0.3))
 
 
-def build_scene(dynamic: bool = False) -> Scene:
-    """The procedural body; ``dynamic`` makes the arm swing (the static scene holds it at angle(0))."""
+ARM_SIZES = ("thin", "bucket")
+
+
+def build_scene(dynamic: bool = False, *, profile: str = "sine", amplitude_deg: float = 30.0, cycles: float = 1.0,
+                arm: str = "thin") -> Scene:
+    """The procedural body; ``dynamic`` makes the arm swing (the static scene holds it at angle(0)): the motion's
+    ``profile`` (``sine`` or ``ramp``, :class:`Motion`), ``amplitude_deg`` and ``cycles``. ``arm``: ``thin`` (a
+    boom of 9 cm and a small shovel) or ``bucket`` (a boom of 14 cm and a bucket about a fifth of the vehicle's
+    length, as lego's shovel)."""
+    if arm not in ARM_SIZES:
+        raise ValueError(f"arm: {arm!r}; allowed: {', '.join(ARM_SIZES)}")
     Ryaw = rotation_matrix((0, 0, 1), YAW)
     prims: list[Primitive] = []
 
@@ -281,8 +296,8 @@ def build_scene(dynamic: bool = False) -> Scene:
     cab = Material(Checker((0.9, 0.9, 0.92), (0.15, 0.35, 0.6), 0.04))
     dome = Material(Solid((0.8, 0.08, 0.06)), ks=0.9, shininess=80)
     rod = Material(Solid((0.15, 0.15, 0.18)), ks=0.4, shininess=40)
-    arm = Material(Noise((0.95, 0.65, 0.1), (0.6, 0.2, 0.05), scales=(0.1, 0.03), weights=(0.6, 0.4), seed=7),
-                   ks=0.35, shininess=30)
+    arm_material = Material(Noise((0.95, 0.65, 0.1), (0.6, 0.2, 0.05), scales=(0.1, 0.03), weights=(0.6, 0.4),
+                                  seed=7), ks=0.35, shininess=30)
     shovel = Material(Stripes((0.75, 0.75, 0.8), (0.3, 0.3, 0.35), 0.04, axis=1), ks=0.6, shininess=60)
 
     add("ground", "disc", (1.3,), (0, 0, -0.5), ground, world=True)
@@ -302,12 +317,22 @@ def build_scene(dynamic: bool = False) -> Scene:
     # the arm, modelled pointing along +x from the hinge; motion raises it about -y (vehicle)
     hinge_v = np.array([0.3, 0.0, 0.05])
     part = ARM if dynamic else None
-    add("arm_boom", "box", (0.3, 0.045, 0.045), hinge_v + (0.3, 0, 0), arm, part=part)
-    add("arm_rod", "cylinder", (0.014, 0.26), hinge_v + (0.3, 0.0, 0.075), rod, along_x, part=part)
-    add("arm_pivot", "cylinder", (0.06, 0.08), hinge_v, rod, along_y, part=part)
-    add("shovel", "box", (0.08, 0.15, 0.07), hinge_v + (0.66, 0, -0.05), shovel, part=part)
+    if arm == "thin":
+        add("arm_boom", "box", (0.3, 0.045, 0.045), hinge_v + (0.3, 0, 0), arm_material, part=part)
+        add("arm_rod", "cylinder", (0.014, 0.26), hinge_v + (0.3, 0.0, 0.075), rod, along_x, part=part)
+        add("arm_pivot", "cylinder", (0.06, 0.08), hinge_v, rod, along_y, part=part)
+        add("shovel", "box", (0.08, 0.15, 0.07), hinge_v + (0.66, 0, -0.05), shovel, part=part)
+    else:   # a part as large as lego's shovel, nearly matte, with textures coarse enough to be seen at 100 px
+        boom = Material(Noise((0.95, 0.65, 0.1), (0.6, 0.2, 0.05), scales=(0.2,), weights=(1.0,), seed=7),
+                        ks=0.1, shininess=16)
+        bucket = Material(Noise((0.78, 0.78, 0.82), (0.35, 0.35, 0.42), scales=(0.12,), weights=(1.0,), seed=11),
+                          ks=0.1, shininess=16)
+        add("arm_boom", "box", (0.28, 0.07, 0.07), hinge_v + (0.28, 0, 0), boom, part=part)
+        add("arm_rod", "cylinder", (0.02, 0.24), hinge_v + (0.28, 0.0, 0.1), rod, along_x, part=part)
+        add("arm_pivot", "cylinder", (0.08, 0.11), hinge_v, rod, along_y, part=part)
+        add("shovel", "box", (0.13, 0.2, 0.12), hinge_v + (0.66, 0, -0.06), bucket, part=part)
     motion = Motion(hinge=tuple(Ryaw @ hinge_v), axis=tuple(Ryaw @ np.array([0.0, -1.0, 0.0])),
-                    rest=math.radians(25.0), amplitude=math.radians(30.0), cycles=1.0)
+                    rest=math.radians(25.0), amplitude=math.radians(amplitude_deg), cycles=cycles, profile=profile)
     scene = Scene(prims, {ARM: motion}, default_lights(), ambient=0.25)
     if not dynamic:
         # bake the rest pose (angle(0)) into the arm so the static body equals the dynamic one at t = 0

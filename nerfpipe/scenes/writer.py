@@ -16,7 +16,13 @@ import numpy as np
 
 from nerfpipe.core.files import write_json
 from nerfpipe.core.measure import progress_bar, timer
-from nerfpipe.nerf.cameras import DEFAULT_CAMERA_ANGLE_X, circle_poses, focal_from_camera_angle, random_hemisphere_poses
+from nerfpipe.nerf.cameras import (
+    DEFAULT_CAMERA_ANGLE_X,
+    DEFAULT_RADIUS,
+    circle_poses,
+    focal_from_camera_angle,
+    random_hemisphere_poses,
+)
 from nerfpipe.scenes.scene import Scene, build_scene, motion_mask, primitive_ids, render_rgba
 
 SPLITS = ("train", "val", "test")
@@ -39,11 +45,12 @@ def frame_times(split: str, n: int, n_train: int) -> np.ndarray:
     return (idx + shift) / gaps
 
 
-def plan_cameras(n_train: int, n_val: int, n_test: int, seed: int, dynamic: bool) -> dict[str, SplitPlan]:
+def plan_cameras(n_train: int, n_val: int, n_test: int, seed: int, dynamic: bool,
+                 radius: float = DEFAULT_RADIUS) -> dict[str, SplitPlan]:
     rng = np.random.default_rng(seed)
-    train = random_hemisphere_poses(n_train, rng)
-    val = random_hemisphere_poses(n_val, rng)
-    test = circle_poses(n_test, elevation_deg=30.0, phase_deg=-90.0)
+    train = random_hemisphere_poses(n_train, rng, radius=radius)
+    val = random_hemisphere_poses(n_val, rng, radius=radius)
+    test = circle_poses(n_test, radius=radius, elevation_deg=30.0, phase_deg=-90.0)
     counts = {"train": n_train, "val": n_val, "test": n_test}
     poses = {"train": train, "val": val, "test": test}
     return {s: SplitPlan(poses[s], frame_times(s, counts[s], n_train) if dynamic else None) for s in SPLITS}
@@ -55,17 +62,19 @@ def _to_uint8(x: np.ndarray) -> np.ndarray:
 
 def write_procedural_scene(out_dir: str | Path, *, dynamic: bool, resolution: int = 100, n_train: int = 100,
                            n_val: int = 8, n_test: int = 8, seed: int = 0, supersample: int = 2,
-                           camera_angle_x: float = DEFAULT_CAMERA_ANGLE_X, progress: bool = True) -> dict:
+                           camera_angle_x: float = DEFAULT_CAMERA_ANGLE_X, camera_radius: float = DEFAULT_RADIUS,
+                           arm: str = "thin", motion: dict | None = None, progress: bool = True) -> dict:
     """Render the default procedural scene into ``out_dir`` (replaced); returns a summary. The folder's content
-    depends only on the arguments (byte-identical when rerun); the render time is in the returned summary only."""
+    depends only on the arguments (byte-identical when rerun); the render time is in the returned summary only.
+    ``arm`` and ``motion`` (``profile``, ``amplitude_deg``, ``cycles``) are :func:`build_scene`'s."""
     out = Path(out_dir)
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
-    scene: Scene = build_scene(dynamic=dynamic)
+    scene: Scene = build_scene(dynamic=dynamic, arm=arm, **(motion or {}))
     H = W = int(resolution)
     focal = focal_from_camera_angle(W, camera_angle_x)
-    plans = plan_cameras(n_train, n_val, n_test, seed, dynamic)
+    plans = plan_cameras(n_train, n_val, n_test, seed, dynamic, camera_radius)
     motion = scene.motions.get("arm") if dynamic else None
     angles: dict[str, list[float]] = {}
     total = sum(len(p.poses) for p in plans.values())

@@ -31,7 +31,7 @@ from nerfpipe.data.loader import SceneData
 from nerfpipe.data.models import MODEL_FILE, SUMMARY_FILE, config_to_dict, load_model, save_model
 from nerfpipe.image import metrics
 from nerfpipe.nerf.model import NeRFModel, SpeedOptions, build_model, render_views
-from nerfpipe.nerf.pixel_samplers import OneFrameSampler, PixelSampler, RayBank
+from nerfpipe.nerf.pixel_samplers import OneFrameSampler, PixelSampler, RayBank, TimeCurriculumSampler
 from nerfpipe.training.checkpoints import ResumeStore
 from nerfpipe.training.logs import RunLog
 from nerfpipe.training.state import TrainState
@@ -94,6 +94,11 @@ def queries_per_ray(out: dict, cfg: FieldConfig) -> float:
 
 
 def default_pixel_sampler(bank: RayBank, train_cfg: NeRFTrainConfig, generator: torch.Generator) -> PixelSampler:
+    if train_cfg.time_curriculum > 0:
+        return TimeCurriculumSampler(bank.times[::bank.height * bank.width, 0].cpu(), bank.height * bank.width,
+                                     train_cfg.batch_rays,
+                                     train_cfg.time_curriculum, generator, bank.rays_o.device,
+                                     one_frame=train_cfg.one_time_per_batch)
     if train_cfg.one_time_per_batch:
         return OneFrameSampler(bank.n_frames, bank.height * bank.width, train_cfg.batch_rays, generator,
                                bank.rays_o.device)
@@ -123,8 +128,8 @@ class NeRFTrainer:
         if field_cfg.dynamic and train_data.times is None:
             raise ValueError(f"field {field_cfg.field!r} needs a dynamic scene with per-frame time; "
                              f"{train_data.root} has none")
-        if train_cfg.one_time_per_batch and not field_cfg.dynamic:
-            raise ValueError("one_time_per_batch applies to dynamic fields (tnerf, dnerf) only")
+        if (train_cfg.one_time_per_batch or train_cfg.time_curriculum) and not field_cfg.dynamic:
+            raise ValueError("one_time_per_batch and time_curriculum apply to dynamic fields (tnerf, dnerf) only")
         self.field_cfg, self.cfg, self.train_data, self.val_data = field_cfg, train_cfg, train_data, val_data
         self.seed, self.device, self.hooks, self.lr_param = seed, device, tuple(hooks), lr_param
         self.generator = seed_everything(seed)                      # pixel draws (CPU) and, via the global seed, init

@@ -88,8 +88,8 @@ class FieldKind:
 
 _MLP = {"depth": "depth", "width": "width", "skips": "skips"}
 _RELU = ("inplace_relu",)
-_DEFORM = {k: k for k in ("time_freqs", "deform_depth", "deform_width", "deform_skips", "deform_l1",
-                          "deform_head_init")}
+_DEFORM = {k: k for k in ("time_freqs", "deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs",
+                          "deform_l1", "deform_head_init")}
 FIELDS: dict[str, FieldKind] = {k.name: k for k in (
     FieldKind("nerf5d", "static", _nerf(), {**_MLP, "xyz_freqs": "xyz_freqs", "dir_freqs": "dir_freqs"},
               "NeRF: PE(x) trunk, PE(d) colour branch", _RELU),
