@@ -224,3 +224,15 @@ def test_a_zero_deformation_head_starts_as_a_static_nerf_and_still_learns_motion
     assert torch.equal(f.deformation(x, torch.zeros(64, 1)), torch.zeros(64, 3))
     with pytest.raises(ValueError, match="deform_head_init: 'normal'; allowed: 'uniform', 'zero'"):
         make_field("dnerf", depth=2, width=16, skips=(), deform_head_init="normal")
+
+
+def test_the_deformation_has_its_own_pe_frequencies():
+    from nerfpipe.nerf.fields import make_field
+    kw = dict(depth=2, width=16, xyz_freqs=10, dir_freqs=4, time_freqs=4, deform_depth=2, deform_width=16,
+              deform_skips=())
+    own = make_field("dnerf", deform_xyz_freqs=4, **kw)
+    shared = make_field("dnerf", **kw)
+    # PE(x) with the input: 3 + 2 * 3 * F values; the canonical field keeps its 10 either way
+    assert own.xyz_enc.out_dim == 3 + 6 * 4 and shared.xyz_enc.out_dim == 3 + 6 * 10
+    assert own.deform.layers[0].in_features == 3 + 6 * 4 + 1 + 2 * 4    # + PE(t) with its input
+    assert own.canonical.xyz_enc.out_dim == shared.canonical.xyz_enc.out_dim == 3 + 6 * 10

@@ -98,3 +98,20 @@ def test_samplers_reject_bad_arguments():
         WeightedSampler(torch.ones(4), 8, torch.Generator()).set_weights(torch.ones(5))
     with pytest.raises(ValueError, match="batch must be >= 1"):
         PixelSampler(10, 0, torch.Generator())
+
+
+def test_the_time_curriculum_opens_the_frames_in_time_order():
+    from nerfpipe.nerf.pixel_samplers import TimeCurriculumSampler
+    times = torch.tensor([0.9, 0.0, 0.5, 0.1, 0.3, 0.7, 0.2, 1.0, 0.4, 0.6])   # frame f at times[f], shuffled
+    pixels = 4
+    s = TimeCurriculumSampler(times, pixels, batch=256, steps=10, generator=torch.Generator().manual_seed(0))
+    by_time = torch.argsort(times)                                        # frames from t = 0 on
+    for step in range(12):
+        k = s.frames_open()
+        assert k == (10 if step >= 10 else max(3, step))                  # step / 10 * 10 frames, at least 3
+        frames = set((s.sample() // pixels).tolist())
+        assert frames <= set(by_time[:k].tolist())                        # only the k earliest frames
+    s2 = TimeCurriculumSampler(times, pixels, 64, 10, torch.Generator().manual_seed(0), one_frame=True)
+    assert len(set((s2.sample() // pixels).tolist())) == 1                # one frame per batch, as the official code
+    s2.restore({"step": 7})
+    assert s2.frames_open() == 7 and s2.state() == {"step": 7}

@@ -288,3 +288,25 @@ def test_rendering_a_scene_again_gives_the_same_bytes(tmp_path, dynamic):
     assert files(tmp_path / "a") == files(tmp_path / "b")
     assert "render_seconds" in summary                        # timings are returned and printed, not written
     assert "render_seconds" not in json.loads((tmp_path / "a" / "scene_info.json").read_text())
+
+
+def test_the_ramp_raises_the_arm_steadily_and_the_sine_brings_it_back():
+    ramp = build_scene(dynamic=True, profile="ramp", amplitude_deg=40.0).motions["arm"]
+    sine = build_scene(dynamic=True, profile="sine", amplitude_deg=40.0).motions["arm"]
+    rest = math.radians(25.0)
+    assert ramp.angle(0.0) == pytest.approx(rest) and ramp.angle(0.5) == pytest.approx(rest + math.radians(20.0))
+    assert ramp.angle(1.0) == pytest.approx(rest + math.radians(40.0))
+    # one cycle of the sine: the top at t = 1/4, back at rest at t = 1/2
+    assert sine.angle(0.25) == pytest.approx(rest + math.radians(40.0)) and sine.angle(0.5) == pytest.approx(rest)
+    assert "rest + amplitude * t" in ramp.record()["angle_formula"]
+
+
+def test_the_bucket_arm_is_larger_than_the_thin_one_and_an_unknown_arm_is_refused():
+    def shovel_volume(scene):
+        (prim,) = [p for p in scene.primitives if p.name == "shovel"]
+        return float(np.prod(prim.size))
+    thin, bucket = build_scene(dynamic=True, arm="thin"), build_scene(dynamic=True, arm="bucket")
+    # half-sizes 0.08 x 0.15 x 0.07 against 0.13 x 0.2 x 0.12: 2.2x the volume
+    assert shovel_volume(bucket) / shovel_volume(thin) == pytest.approx(0.13 * 0.2 * 0.12 / (0.08 * 0.15 * 0.07))
+    with pytest.raises(ValueError, match="arm: 'huge'; allowed: thin, bucket"):
+        build_scene(arm="huge")
