@@ -64,6 +64,7 @@ def main() -> None:
     env = dict(os.environ, PATH=path, DVC_NO_ANALYTICS="1", PYTHONUNBUFFERED="1")
     stages: list[dict] = []
     current: dict | None = None
+    machine = machine_record()
     partial = Path(args.out).with_suffix(".partial.json")    # the stages finished so far, should the run stop
     partial.parent.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -79,7 +80,7 @@ def main() -> None:
                 if current is not None:
                     current["seconds"] = now - current["start"]
                     partial.write_text(json.dumps({"command": " ".join(cmd[1:]), "revision": revision,
-                                                   **machine_record(), "stages": stages[:-1] + [current]}, indent=1))
+                                                   **machine, "stages": stages[:-1] + [current]}, indent=1))
                 current = {"stage": m.group(1), "how": how, "start": now}
                 stages.append(current)
     rc = proc.wait()
@@ -101,7 +102,7 @@ def main() -> None:
     out.write_text(json.dumps({"command": " ".join(cmd[1:]), "exit_code": rc, "total_seconds": total,
                                "date": time.strftime("%Y-%m-%d", time.gmtime()), "revision": revision,
                                "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
-                               **machine_record(), "families": by_family, "stages": stages}, indent=1))
+                               **machine, "families": by_family, "stages": stages}, indent=1))
     partial.unlink(missing_ok=True)
     sys.exit(rc)
 
