@@ -9,7 +9,7 @@ STAMP := $(VENV)/.nerfpipe-installed
 export DVC_NO_ANALYTICS := 1
 export PYTHONUNBUFFERED := 1
 
-.PHONY: setup repro test bench sweep report-scale clean-venv
+.PHONY: setup repro test check bench sweep report-scale clean-venv
 NAME ?= delta_mix
 JOBS ?= 1
 
@@ -24,11 +24,18 @@ $(STAMP): pyproject.toml Makefile
 	$(BIN)/python -c "import torch, nerfpipe; print('torch', torch.__version__, '| cuda:', torch.cuda.is_available())"
 	touch $(STAMP)
 
+# check_params first: a bad value of a key that dvc.yaml expands (a `seeds` list, a member set) would fail inside
+# DVC's own parsing, before its check_params stage could name the key
 repro: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m stages.check_params
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro
 
 test: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pytest -q
+
+# the committed results (metrics, tables, figures, report) and deps (code, params) match dvc.lock
+check: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m tests.dvc_checks --lock
 
 bench: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m bench.run_all

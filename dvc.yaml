@@ -483,86 +483,82 @@ stages:
 
   # ------------------------------------------------------------------ report Secs. 5-6: guided fine-tuning
   weightmap_mse:
-    foreach: ${finetune.seeds}
-    do:
-      cmd: python -m stages.weightmap_mse --seed ${item}
-      params:
-        - weightmaps.mse
-        - data.dynamic.resolution
-        - data.dynamic.white_background
-      deps:
-        - stages/weightmap_mse.py
-        - nerfpipe/__init__.py
-        - nerfpipe/config/finetune.py
-        - nerfpipe/config/nerf.py
-        - nerfpipe/config/scenes.py
-        - nerfpipe/core/env.py
-        - nerfpipe/core/errors.py
-        - nerfpipe/core/files.py
-        - nerfpipe/core/measure.py
-        - nerfpipe/core/params.py
-        - nerfpipe/core/profiling.py
-        - nerfpipe/core/runtime.py
-        - nerfpipe/data
-        - nerfpipe/guided/weightmaps.py
-        - nerfpipe/image/metrics.py
-        - nerfpipe/nerf
-        - nerfpipe/pipeline/cli.py
-        - nerfpipe/pipeline/paths.py
-        - nerfpipe/pipeline/weightmaps.py
-        - nerfpipe/reporting/style.py
-        - nerfpipe/reporting/weightmaps.py
-        - data/scenes/dynamic
-        - runs/pretrain/${weightmaps.mse.model}-${item}
-        - data/params.ok
-      outs:
-        - runs/weightmaps/mse-${item}
-      plots:
-        - reports/figures/weightmaps/mse-${item}.png:
-            cache: false
+    cmd: python -m stages.weightmap_mse --seed ${finetune.start_seed}
+    params:
+      - weightmaps.mse
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+    deps:
+      - stages/weightmap_mse.py
+      - nerfpipe/__init__.py
+      - nerfpipe/config/finetune.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/measure.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/profiling.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/data
+      - nerfpipe/guided/weightmaps.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/pipeline/weightmaps.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/reporting/weightmaps.py
+      - data/scenes/dynamic
+      - runs/pretrain/${weightmaps.mse.model}-${finetune.start_seed}
+      - data/params.ok
+    outs:
+      - runs/weightmaps/mse-${finetune.start_seed}
+    plots:
+      - reports/figures/weightmaps/mse-${finetune.start_seed}.png:
+          cache: false
 
   weightmap_delta:
-    foreach: ${finetune.seeds}
-    do:
-      cmd: python -m stages.weightmap_delta --seed ${item}
-      params:
-        - weightmaps.delta
-        - data.dynamic.resolution
-        - data.dynamic.white_background
-      deps:
-        - stages/weightmap_delta.py
-        - nerfpipe/__init__.py
-        - nerfpipe/config/finetune.py
-        - nerfpipe/config/nerf.py
-        - nerfpipe/config/scenes.py
-        - nerfpipe/core/env.py
-        - nerfpipe/core/errors.py
-        - nerfpipe/core/files.py
-        - nerfpipe/core/measure.py
-        - nerfpipe/core/params.py
-        - nerfpipe/core/profiling.py
-        - nerfpipe/core/runtime.py
-        - nerfpipe/data
-        - nerfpipe/guided/weightmaps.py
-        - nerfpipe/image/metrics.py
-        - nerfpipe/nerf
-        - nerfpipe/pipeline/cli.py
-        - nerfpipe/pipeline/paths.py
-        - nerfpipe/pipeline/weightmaps.py
-        - nerfpipe/reporting/style.py
-        - nerfpipe/reporting/weightmaps.py
-        - data/scenes/dynamic
-        - runs/pretrain/${weightmaps.delta.model}-${item}
-        - runs/pretrain/${weightmaps.delta.colour_model}-${item}
-        - data/params.ok
-      outs:
-        - runs/weightmaps/delta-${item}
-      metrics:
-        - metrics/weightmaps/delta-${item}.json:
-            cache: false
-      plots:
-        - reports/figures/weightmaps/delta-${item}.png:
-            cache: false
+    cmd: python -m stages.weightmap_delta --seed ${finetune.start_seed}
+    params:
+      - weightmaps.delta
+      - data.dynamic.resolution
+      - data.dynamic.white_background
+    deps:
+      - stages/weightmap_delta.py
+      - nerfpipe/__init__.py
+      - nerfpipe/config/finetune.py
+      - nerfpipe/config/nerf.py
+      - nerfpipe/config/scenes.py
+      - nerfpipe/core/env.py
+      - nerfpipe/core/errors.py
+      - nerfpipe/core/files.py
+      - nerfpipe/core/measure.py
+      - nerfpipe/core/params.py
+      - nerfpipe/core/profiling.py
+      - nerfpipe/core/runtime.py
+      - nerfpipe/data
+      - nerfpipe/guided/weightmaps.py
+      - nerfpipe/image/metrics.py
+      - nerfpipe/nerf
+      - nerfpipe/pipeline/cli.py
+      - nerfpipe/pipeline/paths.py
+      - nerfpipe/pipeline/weightmaps.py
+      - nerfpipe/reporting/style.py
+      - nerfpipe/reporting/weightmaps.py
+      - data/scenes/dynamic
+      - runs/pretrain/${weightmaps.delta.model}-${finetune.start_seed}
+      - runs/pretrain/${weightmaps.delta.colour_model}-${finetune.start_seed}
+      - data/params.ok
+    outs:
+      - runs/weightmaps/delta-${finetune.start_seed}
+    metrics:
+      - metrics/weightmaps/delta-${finetune.start_seed}.json:
+          cache: false
+    plots:
+      - reports/figures/weightmaps/delta-${finetune.start_seed}.png:
+          cache: false
 
   finetune_uniform:
     matrix:
@@ -570,6 +566,7 @@ stages:
       seed: ${finetune.seeds}
     cmd: python -m stages.finetune --sampler uniform --model ${item.model} --seed ${item.seed}
     params:
+      - finetune.start_seed
       - finetune.train
       - finetune.eval
       - finetune.eval_at
@@ -594,7 +591,7 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/training
       - data/scenes/dynamic
-      - runs/pretrain/${item.model}-${item.seed}
+      - runs/pretrain/${item.model}-${finetune.start_seed}
       - data/params.ok
     outs:
       - runs/finetune/${item.model}-uniform-${item.seed}
@@ -609,6 +606,7 @@ stages:
       seed: ${finetune.seeds}
     cmd: python -m stages.finetune --sampler mse --model ${item.model} --seed ${item.seed}
     params:
+      - finetune.start_seed
       - finetune.train
       - finetune.eval
       - finetune.eval_at
@@ -639,8 +637,8 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/training
       - data/scenes/dynamic
-      - runs/pretrain/${item.model}-${item.seed}
-      - runs/weightmaps/mse-${item.seed}
+      - runs/pretrain/${item.model}-${finetune.start_seed}
+      - runs/weightmaps/mse-${finetune.start_seed}
       - data/params.ok
     outs:
       - runs/finetune/${item.model}-mse-${item.seed}
@@ -655,6 +653,7 @@ stages:
       seed: ${finetune.seeds}
     cmd: python -m stages.finetune --sampler delta --model ${item.model} --seed ${item.seed}
     params:
+      - finetune.start_seed
       - finetune.train
       - finetune.eval
       - finetune.eval_at
@@ -681,8 +680,8 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/training
       - data/scenes/dynamic
-      - runs/pretrain/${item.model}-${item.seed}
-      - runs/weightmaps/delta-${item.seed}
+      - runs/pretrain/${item.model}-${finetune.start_seed}
+      - runs/weightmaps/delta-${finetune.start_seed}
       - data/params.ok
     outs:
       - runs/finetune/${item.model}-delta-${item.seed}
@@ -754,7 +753,6 @@ stages:
     params:
       - stability.steps
       - stability.seed
-      - stability.collapse_opacity
       - stability.stall_db
       - nerf.train
       - nerf.field
@@ -791,7 +789,6 @@ stages:
     params:
       - stability.steps
       - stability.seed
-      - stability.collapse_opacity
       - stability.stall_db
       - nerf.train
       - nerf.field

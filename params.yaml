@@ -67,6 +67,9 @@ nerf:                       # shared by both NeRF training groups (train_static,
     one_time_per_batch: false   # true: every batch from one frame, as the official D-NeRF code does (dynamic only)
     time_curriculum: 0      # dynamic only: for this many steps draw from the first step/time_curriculum of the frames
     grid_update_every: 32   # occupancy: re-estimate the grid every 32 steps (16k rays between updates)
+    collapse_opacity: 0.01  # mean held-out opacity below this: collapsed (renders the background only)
+    stop_collapsed_after: 2 # stop after 2 collapsed evaluations in a row: a collapsed field fills the occupancy grid
+                            # and costs 5x a step (static nerf5d_nope seed 1: 96 samples per ray, 292 s for 2500 steps)
   field:                    # every member starts from these. The report's exact 5D NeRF: depth 8, width 256, skips [4],
                             # point_sampler hierarchical, n_coarse 64, n_fine 128, fine_network true (README)
     depth: 4
@@ -90,7 +93,7 @@ train_static:
   seeds: [0, 1]
   train:                    # over nerf.train
     steps: 2500             # nerf5d >= 24 dB on the test views at 64 px (400 steps: 17.5, blobs)
-    eval_every: 500
+    eval_every: 250         # and a collapsed run stops at step 500 (nerf.train.stop_collapsed_after)
     checkpoint_every: 500
   defaults:                 # over nerf.field; a variant's own keys win
     field: nerf5d
@@ -118,7 +121,7 @@ eval_static:
   crop: 48                  # *_moving metrics: a 48 px square around the moving pixels (dynamic scenes)
 
 pretrain:
-  seeds: [0, 1, 2]
+  seeds: [0, 1]             # the T-NeRF / D-NeRF comparison; fine-tuning continues finetune.start_seed
   train:                    # over nerf.train (the report pretrained both "to 50k" steps)
     steps: 3000             # moving-pixel PSNR: tnerf s0 3k 18.1 / 4k 18.7 dB; dnerf s0 3k 17.5 / 4k 18.2, s1 4k 17.8 /
                             # 5k 18.1 (docs/results/dynamic-defaults.md); 5000 steps x 3 seeds would double the run
@@ -165,7 +168,8 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     chunk: 4096
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
-  seeds: [0, 1, 2]          # run seed k starts from the pretrained run of seed k (and its weight maps)
+  seeds: [0, 1, 2]          # the runs' own seeds (pixel draws, point jitter): the sampler comparisons' pairs
+  start_seed: 0             # every run continues the pretrained run of this seed, whose weight maps guide it
   eval_at: [1.0334, 1.0667, 1.1]  # multiples of pretrain.train.steps (100 / 200 / 300 steps on); the report's:
                                 # [2.0, 2.8, 3.8] (delta: 4.0)
   train:
@@ -196,7 +200,6 @@ stability:                  # where methods fail: short runs with the learning r
   lr_scales: [1, 32]
   static: [nerf5d_nope]   # members of train_static.variants
   dynamic: [dnerf]                # members of pretrain.models
-  collapse_opacity: 0.01    # mean held-out opacity below this: collapsed (renders the background only)
   stall_db: 1.0             # less than this above the background's PSNR: stalled
 
 capacity:                   # right-sizing: every candidate trains `steps` steps on its scene and is scored on the

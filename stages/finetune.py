@@ -1,11 +1,19 @@
-"""Stage finetune_<sampler>@<model>-<seed>: continue the pretrained <model> of that seed with the <sampler> pixel
-sampler (uniform, or the report's mse / delta), scoring the test frames at finetune.eval_at x pretrain.train.steps;
-writes runs/finetune/<model>-<sampler>-<seed>/ and metrics/finetune/<model>-<sampler>-<seed>.json."""
+"""Stage finetune_<sampler>@<model>-<seed>: continue the pretrained <model> of seed finetune.start_seed with the
+<sampler> pixel sampler (uniform, or the report's mse / delta) and this run's own <seed>, scoring the test frames at
+finetune.eval_at x pretrain.train.steps; writes runs/finetune/<model>-<sampler>-<seed>/ and
+metrics/finetune/<model>-<sampler>-<seed>.json."""
 from __future__ import annotations
 
 import argparse
 
-from nerfpipe.config.finetune import FinetuneEvalConfig, FinetuneTrainConfig, MSEMapConfig, eval_steps, sampler_knobs
+from nerfpipe.config.finetune import (
+    FinetuneEvalConfig,
+    FinetuneTrainConfig,
+    MSEMapConfig,
+    eval_steps,
+    load_start_seed,
+    sampler_knobs,
+)
 from nerfpipe.config.scenes import EVAL_LOAD_KEYS, SceneLoadConfig
 from nerfpipe.core.params import load_list, load_section, section
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
@@ -17,7 +25,7 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sampler", required=True, choices=list(SAMPLERS))
     ap.add_argument("--model", required=True, help="a key of pretrain.models")
-    ap.add_argument("--seed", type=int, required=True, help="the seed of the pretrained run and of this run")
+    ap.add_argument("--seed", type=int, required=True, help="this run's seed (pixel draws, point jitter)")
     return ap
 
 
@@ -30,7 +38,8 @@ def configure(params, args) -> FinetuneRun:
     steps = eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
     return FinetuneRun(args.sampler, knobs, load_section(FinetuneTrainConfig, "finetune.train", params),
                        load_section(FinetuneEvalConfig, "finetune.eval", params), steps,
-                       load_section(SceneLoadConfig, "data.dynamic", params, keys=EVAL_LOAD_KEYS), mse_map)
+                       load_section(SceneLoadConfig, "data.dynamic", params, keys=EVAL_LOAD_KEYS), mse_map,
+                       load_start_seed(params))
 
 
 def run(cfg: FinetuneRun, args) -> None:

@@ -1,4 +1,4 @@
-"""Stage weightmap_delta@<seed>: the delta map and moving-region mask of report Sec. 6 from the pretrained D-NeRF
+"""Stage weightmap_delta: the delta map and moving-region mask of report Sec. 6 from the pretrained D-NeRF
 weightmaps.delta.model of that seed: per training pixel the sum of |dx|_1 over equally spaced points of its ray,
 thresholded; scored against the ground-truth motion masks where the scene has them (metrics/weightmaps/)."""
 from __future__ import annotations

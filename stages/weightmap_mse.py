@@ -1,4 +1,4 @@
-"""Stage weightmap_mse@<seed>: the MSE-patch weight map of report Sec. 5 from the pretrained model
+"""Stage weightmap_mse: the MSE-patch weight map of report Sec. 5 from the pretrained model
 weightmaps.mse.model of that seed: its squared error on every training frame, averaged per patch x patch block,
 raised to the exponent, normalised over all training pixels. Figures: the map of a frame and pixels drawn from it."""
 from __future__ import annotations

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from nerfpipe.core.runtime import usable_cores
+
 REPO = Path(__file__).resolve().parents[1]
 # ../shared/datasets beside the checkout (CI has it too); NERFPIPE_SHARED overrides.
 SHARED_DATASETS = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
@@ -14,7 +16,7 @@ SHARED_DATASETS = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")
 def pytest_xdist_auto_num_workers(config) -> int:
     """`-n auto` (pyproject's addopts): a worker per core, at most 4 (the end-to-end tests, a few long ones, are what
     bound the suite; more workers only split the cores thinner)."""
-    return max(1, min(4, len(os.sched_getaffinity(0))))
+    return max(1, min(4, usable_cores()))
 
 
 # Modules in the order xdist hands them out (pyproject: --dist loadscope --no-loadscope-reorder), longest first, so
@@ -35,7 +37,7 @@ def pytest_configure(config) -> None:
     """Under xdist the workers share the cores: each trains, and lets its stages train, on its share of them."""
     workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
     if workers > 1:
-        os.environ.setdefault("NERFPIPE_THREADS", str(max(1, len(os.sched_getaffinity(0)) // workers)))
+        os.environ.setdefault("NERFPIPE_THREADS", str(max(1, usable_cores() // workers)))
         import torch
         torch.set_num_threads(int(os.environ["NERFPIPE_THREADS"]))
 

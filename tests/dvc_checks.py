@@ -89,6 +89,49 @@ def orphan_results(repo: Path) -> list[str]:
     return problems
 
 
+def _git_tracked(repo: Path) -> set[str]:
+    import subprocess
+    files = subprocess.run(["git", "ls-files"], cwd=repo, capture_output=True, text=True, check=True).stdout.split()
+    return set(files)
+
+
+def lock_problems(repo: Path) -> list[str]:
+    """What `dvc status` finds changed in ``repo`` among the files git holds: a committed result (metrics, tables,
+    figures, the report) that differs from its hash in dvc.lock, a committed dep (code, params) that changed since
+    the lock was written, or a changed command. Outputs kept in DVC's cache (runs/, logs/, data/) are absent from a
+    fresh clone and are not this check's business."""
+    import json
+    import os
+    import subprocess
+    tracked = _git_tracked(repo)
+    dirs = {str(Path(f).parent.as_posix()) for f in tracked}
+    dirs |= {d.rsplit("/", i)[0] for d in list(dirs) for i in range(1, d.count("/") + 1)}
+
+    def committed(path: str) -> bool:
+        path = path.rstrip("/")
+        return path in tracked or path in dirs
+
+    env = {**os.environ, "DVC_NO_ANALYTICS": "1"}
+    res = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], cwd=repo, capture_output=True,
+                         text=True, env=env)
+    if res.returncode != 0:
+        return [f"dvc status failed: {res.stderr.strip()}"]
+    problems = []
+    for stage, entries in json.loads(res.stdout or "{}").items():
+        for entry in entries:
+            if isinstance(entry, str):                     # "changed checksum", "changed command", ...
+                problems.append(f"{stage}: {entry}")
+                continue
+            for kind, changes in entry.items():
+                if not isinstance(changes, dict):
+                    problems.append(f"{stage}: {kind} {changes}")
+                    continue
+                for path, state in changes.items():
+                    if committed(path):
+                        problems.append(f"{stage}: {kind} {path}: {state}")
+    return problems
+
+
 def _script(cmd: str) -> tuple[str, list[str]]:
     argv = shlex.split(cmd)
     if argv[:2] != ["python", "-m"]:
@@ -209,7 +252,17 @@ _CMD = re.compile(r"^\s+cmd: python -m (stages\.[a-z_0-9]+)")
 _CODE_DEP = re.compile(r"^(\s+)- (?:stages|nerfpipe)/")
 
 
+USAGE = """usage: python -m tests.dvc_checks --write-deps   (rewrites the code deps of dvc.yaml)
+       python -m tests.dvc_checks --lock          (the committed results and deps match dvc.lock)"""
+
+
 if __name__ == "__main__":
-    if sys.argv[1:] != ["--write-deps"]:
-        sys.exit("usage: python -m tests.dvc_checks --write-deps   (rewrites the code deps of dvc.yaml)")
-    print("code deps rewritten:", ", ".join(write_deps(Path(__file__).resolve().parents[1])) or "none")
+    root = Path(__file__).resolve().parents[1]
+    if sys.argv[1:] == ["--write-deps"]:
+        print("code deps rewritten:", ", ".join(write_deps(root)) or "none")
+    elif sys.argv[1:] == ["--lock"]:
+        found = lock_problems(root)
+        print("\n".join(found) or "dvc.lock matches every committed result and dep")
+        sys.exit(1 if found else 0)
+    else:
+        sys.exit(USAGE)

@@ -91,8 +91,9 @@ def test_missing_section_and_file(tmp_path):
 
 
 def test_configs_are_frozen():
+    import dataclasses
     cfg = _model()
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.width = 3
 
 
@@ -147,4 +148,31 @@ def test_the_colour_masks_model_must_be_pretrained_where_a_colour_mask_is_scored
         check_all(bad)
     # without a colour variant the key names nothing that runs
     bad["weightmaps"]["delta"].update(variants=["report", "render"], mask="render")
+    check_all(bad)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda p: p["eval_pretrain"].update(crop=40),
+     r"eval_pretrain\.crop: got 40, but msssim needs images of at least 44 px"),
+    (lambda p: p["eval_finetune"].update(crop=32),
+     r"eval_finetune\.crop: got 32, but msssim needs images of at least 44 px"),
+    (lambda p: p["data"]["dynamic"].update(resolution=40),     # crop 48 is cut to the 40 px frame
+     r"data\.dynamic\.resolution: got 40, but eval_pretrain\.perceptual has msssim, which needs images of at least 44"),
+    (lambda p: p["data"]["static"].update(resolution=36),
+     r"data\.static\.resolution: got 36, but eval_static\.perceptual has msssim"),
+])
+def test_check_params_refuses_sizes_a_metric_cannot_score(edit, message):
+    """MS-SSIM's three scales need 44 px: a crop or a frame below that fails the check, not the evaluation."""
+    import copy
+
+    from nerfpipe.config.pipeline import check_all
+    from nerfpipe.core.params import load_params
+    params = load_params(REPO / "params.yaml")
+    check_all(params)
+    bad = copy.deepcopy(params)
+    edit(bad)
+    with pytest.raises(ConfigError, match=message):
+        check_all(bad)
+    for key in ("eval_static", "eval_pretrain", "eval_finetune"):      # without MS-SSIM the same sizes are fine
+        bad[key]["perceptual"] = [m for m in bad[key]["perceptual"] if m not in ("msssim", "vif")]
     check_all(bad)

@@ -3,9 +3,11 @@ and on exactly the params its code reads, so a cached result always matches the 
 from __future__ import annotations
 
 import re
+import subprocess
 
 import yaml
 
+from tests import dvc_checks
 from tests.conftest import REPO
 from tests.dvc_checks import dependency_problems, orphan_results, params_problems
 from tests.pipeline_utils import copy_repo
@@ -54,3 +56,21 @@ def test_an_over_declared_param_is_caught(tmp_path):
     params = yaml.safe_load((repo / "params.yaml").read_text())["pretrain"]
     assert {p.split(":")[0] for p in problems} == {f"pretrain@{model}-{seed}" for model in params["models"]
                                                    for seed in params["seeds"]}
+
+
+def test_the_committed_results_and_deps_match_dvc_lock():
+    """What a fresh clone's `dvc status` would call changed among the files git holds (`make check`): nothing."""
+    assert dvc_checks.lock_problems(REPO) == []
+
+
+def test_an_edited_committed_result_and_an_edited_dep_are_caught(tmp_path):
+    clone = tmp_path / "clone"
+    subprocess.run(["git", "clone", "--quiet", str(REPO), str(clone)], check=True)
+    metric = next(iter(sorted((clone / "metrics" / "static").glob("*.json"))))
+    metric.write_text(metric.read_text().replace("{", '{"edited": 1, ', 1))
+    (clone / "nerfpipe" / "image" / "metrics.py").write_text(
+        (clone / "nerfpipe" / "image" / "metrics.py").read_text() + "\n# an edit\n")
+    problems = dvc_checks.lock_problems(clone)
+    # eval_static's metrics are one folder out
+    assert any(p.endswith("changed outs metrics/static: modified") for p in problems), problems
+    assert any("changed deps nerfpipe/image/metrics.py: modified" in p for p in problems), problems

@@ -121,6 +121,17 @@ def test_metrics_agree_with_independent_computations():
     assert metrics.detail(half, truth) == pytest.approx(0.25)            # energy scales with the square
     assert metrics.detail(truth, truth, mask=np.ones((5, 5), bool)) == 1.0
     assert math.isnan(metrics.detail(truth, np.zeros((5, 5, 3))))         # no detail in the truth at all
+    # not just any quadratic energy: the 5-point Laplacian of the grey image, summed over the interior 3x3, by hand.
+    # truth: one impulse at (2, 2) -> -4 there, 1 at its 4 neighbours: 16 + 4 = 20.
+    # pred: impulses at (1, 1) and (2, 3) in the red channel only (grey 1/3): Laplacian x3 on the interior is
+    #   (1,1) -4, (1,2) 1, (1,3) 1, (2,1) 1, (2,2) 1, (2,3) -4, (3,3) 1 -> 37, so the grey energy is 37 / 9.
+    pred = np.zeros((5, 5, 3))
+    pred[1, 1, 0] = pred[2, 3, 0] = 1.0
+    assert metrics.detail(pred, truth) == pytest.approx(37 / 9 / 20)
+    # masked to pixels (1, 1) and (1, 2): pred 16/9 + 1/9, truth 0 + 1
+    mask = np.zeros((5, 5), bool)
+    mask[1, 1:3] = True
+    assert metrics.detail(pred, truth, mask=mask) == pytest.approx(17 / 9)
 
 
 def test_too_small_images_get_a_clear_error():

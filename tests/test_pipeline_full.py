@@ -25,22 +25,22 @@ pytestmark = pytest.mark.slow
 
 
 def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
-    assert {"weightmap_mse@0", "weightmap_delta@0", "finetune_uniform@dnerf-0", "finetune_mse@dnerf-0",
+    assert {"weightmap_mse", "weightmap_delta", "finetune_uniform@dnerf-0", "finetune_mse@dnerf-0",
             "finetune_delta@tnerf-0", "eval_finetune"} <= set(ran_stages(tiny_run.stdout))
     repo = copy_run(tiny_run, tmp_path / "repo")
-    # the sampler comparison needs 2 seeds (the static and 2D stages keep one): a second seed runs only its stages
-    edit_params(repo, lambda p: (p["pretrain"].update(seeds=[0, 1]), p["finetune"].update(seeds=[0, 1])))
+    # the sampler comparison needs 2 seeds (the other stages keep one): a second fine-tuning seed runs only its own
+    # fine-tuning stages, from the same pretrained run and weight maps (finetune.start_seed)
+    edit_params(repo, lambda p: p["finetune"].update(seeds=[0, 1]))
     first = dvc(repo, "repro", "eval_finetune")
     stages = set(ran_stages(first.stdout))
-    assert {"pretrain@tnerf-1", "pretrain@dnerf-1", "weightmap_mse@1", "weightmap_delta@1",
-            "finetune_uniform@tnerf-1", "finetune_mse@dnerf-1", "finetune_delta@tnerf-1", "eval_finetune"} <= stages
-    assert not {s for s in stages if s.endswith(("-0", "@0"))}, stages               # seed 0 stays cached
+    assert stages == {"finetune_uniform@tnerf-1", "finetune_uniform@dnerf-1", "finetune_mse@dnerf-1",
+                      "finetune_delta@tnerf-1", "eval_finetune"}, stages
 
     runs = {(m, s, seed) for m, s in (("dnerf", "uniform"), ("tnerf", "uniform"), ("dnerf", "mse"), ("tnerf", "delta"))
             for seed in (0, 1)}
     for model, sampler, seed in runs:
         m = json.loads((repo / f"metrics/finetune/{model}-{sampler}-{seed}.json").read_text())
-        assert m["start_step"] == 6 and m["step"] == 12 and set(m["steps"]) == {"9", "12"}
+        assert m["start_step"] == 6 and m["step"] == 12 and set(m["steps"]) == {"9", "12"} and m["start_seed"] == 0
         for step in m["steps"].values():
             assert {"psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static", "train_seconds",
                     "sampler_seconds"} <= set(step)
@@ -60,14 +60,14 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
     assert {"iou", "precision", "recall", "threshold", "mask_fraction"} <= set(delta)
     # the map runs at the precision its params name (tiny: fp32), not at a fixed bf16
     assert json.loads((repo / "runs/weightmaps/delta-0/info.json").read_text())["map_precision"] == "fp32"
-    for fig in ("weightmaps/mse-0.png", "weightmaps/delta-1.png", "finetune/curves.png", "finetune/dnerf_frames.png",
+    for fig in ("weightmaps/mse-0.png", "weightmaps/delta-0.png", "finetune/curves.png", "finetune/dnerf_frames.png",
                 "finetune/tnerf_crops.png"):
         img = iio.imread(repo / "reports/figures" / fig)
         assert img.ndim == 3 and min(img.shape[:2]) > 150 and img[..., :3].std() > 5, fig
 
     git_commit(repo, "two seeds")
     edit_params(repo, lambda p: p["weightmaps"]["mse"].update(exponent=1.0))
-    mse_stages = {"weightmap_mse@0", "weightmap_mse@1", "finetune_mse@dnerf-0", "finetune_mse@dnerf-1"}
+    mse_stages = {"weightmap_mse", "finetune_mse@dnerf-0", "finetune_mse@dnerf-1"}
     assert stale_stages(repo, "eval_finetune") == mse_stages      # what reads the knob (the rest follows their outputs)
     rerun = dvc(repo, "repro", "eval_finetune")
     assert set(ran_stages(rerun.stdout)) == mse_stages | {"eval_finetune"}
@@ -122,3 +122,34 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
     third = dvc(repo, "repro")
     assert ran_stages(third.stdout) == []
     assert {p: p.read_bytes() for p in logs.rglob("*") if p.is_file()} == before       # no training log line
+
+
+@pytest.mark.parametrize("run", ["dnerf-mse-0", "tnerf-delta-0"])
+def test_a_finetuning_metrics_file_is_its_saved_models_scores(tiny_run, run):
+    """What `dvc metrics diff` compares for the samplers (metrics/finetune/) re-scored from the run's saved model:
+    the last evaluation step's scores are those of runs/finetune/<run>/model.pt on the test frames."""
+    import torch
+
+    from nerfpipe.config.finetune import FinetuneEvalConfig
+    from nerfpipe.config.scenes import SceneLoadConfig
+    from nerfpipe.core.params import load_params, load_section
+    from nerfpipe.data.from_config import load_split
+    from nerfpipe.data.models import load_model
+    from nerfpipe.evaluation.scoring import view_metrics
+    from nerfpipe.nerf.model import render_views
+
+    repo = tiny_run.repo
+    params = load_params(repo / "params.yaml")
+    data = load_section(SceneLoadConfig, "data.dynamic", params, keys=("resolution", "white_background", "test_split"))
+    ev = load_section(FinetuneEvalConfig, "finetune.eval", params)
+    test = load_split(data, repo / "data/scenes/dynamic", "test", dynamic=True)
+    record = json.loads((repo / "metrics/finetune" / f"{run}.json").read_text())
+    last = max(record["steps"], key=int)
+    model, info = load_model(repo / "runs/finetune" / run, torch.device("cpu"))
+    assert info["step"] == int(last) == record["step"]
+    shown = list(range(len(test) if ev.max_views == 0 else min(ev.max_views, len(test))))
+    views = render_views(model, test, torch.device("cpu"), precision=ev.precision, chunk=ev.chunk, indices=shown)
+    again = view_metrics(views["rgb"], test.images[shown], None if test.masks is None else test.masks[shown])
+    for key in ("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving"):
+        assert again[key] == pytest.approx(record["steps"][last][key], abs=1e-6), key
+        assert again[key] == pytest.approx(record[key], abs=1e-6), key

@@ -60,6 +60,8 @@ def _tiny_training(params: dict, steps: int = 6) -> dict:
         params[section]["train"].update(steps=steps, eval_every=steps, checkpoint_every=steps)
     params["data"]["static"]["resolution"] = params["data"]["dynamic"]["resolution"] = 24
     params["finetune"].update(seeds=[0], eval_at=[1.5])
+    for section in ("eval_static", "eval_pretrain", "eval_finetune"):     # MS-SSIM and VIF need >= 44 / 41 px
+        params[section]["perceptual"] = ["detail"]
     return params
 
 

@@ -7,7 +7,7 @@ import sys
 import pytest
 import torch
 
-from nerfpipe.core.runtime import autocast, cpu_flags, make_adam, resolve_precision
+from nerfpipe.core.runtime import autocast, configure_runtime, cpu_flags, make_adam, resolve_precision, usable_cores
 
 CPU = torch.device("cpu")
 
@@ -81,3 +81,16 @@ def test_make_adam_falls_back_to_plain_adam_without_a_fused_kernel(monkeypatch):
     p = torch.nn.Parameter(torch.zeros(2))
     optimizer = make_adam(iter([p]), lr=0.01)     # a generator: the fallback must still see the parameters
     assert not optimizer.defaults.get("fused") and optimizer.param_groups[0]["params"] == [p]
+
+
+def test_without_cpu_affinity_the_thread_count_falls_back_to_every_core(monkeypatch):
+    """macOS and Windows have no os.sched_getaffinity: the stages still start, on os.cpu_count() threads."""
+    threads = torch.get_num_threads()
+    monkeypatch.delattr(os, "sched_getaffinity", raising=False)
+    monkeypatch.setattr(os, "cpu_count", lambda: 3)
+    monkeypatch.delenv("NERFPIPE_THREADS", raising=False)
+    try:
+        assert usable_cores() == 3
+        assert configure_runtime()["threads"] == 3 == torch.get_num_threads()
+    finally:
+        torch.set_num_threads(threads)

@@ -211,3 +211,29 @@ def test_pe_beats_no_pe_on_tiny_scene(tiny_static_scene, tmp_path):
         train_nerf(field, cfg, train, val, tmp_path / kind, seed=0, device=CPU, progress=False)
         scores[kind] = evaluate_run(tmp_path / kind, test, CPU, precision="fp32", chunk=4096)[0]["psnr"]
     assert math.isfinite(scores["nerf5d"]) and scores["nerf5d"] > scores["nerf5d_nope"] + 0.5, scores
+
+
+def test_a_run_stops_after_its_patience_of_collapsed_evaluations_and_resumes_stopped(tiny_static_scene, tmp_path):
+    """Every evaluation below collapse_opacity counts; `stop_collapsed_after` in a row stop the run at that
+    evaluation's step, with a model, a checkpoint and `stopped_at`; a resume from that checkpoint trains no further.
+    A threshold of 1.0 makes every held-out render (opacity < 1) count as collapsed; 0.0 makes none count."""
+    train, val = _data(tiny_static_scene)
+    field = FieldConfig(field="nerf5d", **TINY)
+    base = dict(steps=20, batch_rays=32, precision="fp32", eval_every=3, checkpoint_every=100, log_every=5)
+    stop = NeRFTrainConfig(**base, collapse_opacity=1.0, stop_collapsed_after=2)
+    summary = train_nerf(field, stop, train, val, tmp_path / "stop", seed=0, device=CPU, progress=False,
+                         resume_dir=tmp_path / "ckpt")
+    assert summary.stopped_at == 6 and summary.steps == 20
+    assert summary.final_val_opacity < 1.0
+    assert load_model(tmp_path / "stop", CPU)[1]["step"] == 6
+    checkpoint = torch.load(tmp_path / "ckpt" / "checkpoint.pt", weights_only=False)
+    assert checkpoint["step"] == 6                        # the stop is saved, so a rerun does not train on
+    again = train_nerf(field, stop, train, val, tmp_path / "again", seed=0, device=CPU, progress=False,
+                       resume_dir=tmp_path / "ckpt")
+    assert again.resumed_from == 6 and again.stopped_at == 6
+    assert torch.equal(_params(tmp_path / "again"), _params(tmp_path / "stop"))
+    for cfg in (NeRFTrainConfig(**base, collapse_opacity=1.0, stop_collapsed_after=0),     # never stops
+                NeRFTrainConfig(**base, collapse_opacity=0.0, stop_collapsed_after=2)):    # nothing is collapsed
+        full = train_nerf(field, cfg, train, val, tmp_path / f"full{cfg.stop_collapsed_after}", seed=0, device=CPU,
+                          progress=False)
+        assert full.stopped_at == 0 and load_model(tmp_path / f"full{cfg.stop_collapsed_after}", CPU)[1]["step"] == 20

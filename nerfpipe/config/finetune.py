@@ -8,11 +8,20 @@ from dataclasses import dataclass
 from typing import Literal
 
 from nerfpipe.config.nerf import check_crop
-from nerfpipe.core.params import ConfigError, Precision, spec
+from nerfpipe.core.params import ConfigError, Precision, section, spec
 from nerfpipe.image.metrics import perceptual_names
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
 
 ThresholdMethod = Literal["otsu", "quantile", "absolute"]
+
+
+def load_start_seed(params) -> int:
+    """``finetune.start_seed``: the pretrained seed that every fine-tuning run continues and whose weight maps guide
+    it; ``finetune.seeds`` are the runs' own seeds (their pixel draws and point jitter)."""
+    value = section(params, "finetune.start_seed")
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ConfigError(f"finetune.start_seed: got {value!r}, expected an integer >= 0 (one of pretrain.seeds)")
+    return value
 
 
 @dataclass(frozen=True)

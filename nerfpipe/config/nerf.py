@@ -117,6 +117,10 @@ class NeRFTrainConfig:
     # order (at least 3), as the official D-NeRF code's precrop_iters_time; 0: off
     time_curriculum: int = spec(0, lo=0)
     grid_update_every: int = spec(16, lo=1)       # point_sampler occupancy: re-estimate the grid this often
+    collapse_opacity: float = spec(0.01, lo=0.0, hi=1.0)   # mean held-out opacity below this: the field is empty
+    # stop a run after this many evaluations in a row found it collapsed (it renders the background only and, with
+    # an occupancy grid, queries every sample); 0: train every step regardless
+    stop_collapsed_after: int = spec(0, lo=0)
 
 
 def check_crop(perceptual: tuple[str, ...], crop: int, path: str) -> None:
@@ -256,10 +260,10 @@ def candidate_field(params: Mapping, group: str, candidate: str) -> FieldConfig:
 @dataclass(frozen=True)
 class StabilityConfig:
     """``stability``: short runs of named training members with their learning rate (and its final value)
-    multiplied, to find where a method diverges (non-finite loss), collapses (renders only the background) or stalls."""
+    multiplied, to find where a method diverges (non-finite loss), collapses (renders only the background; the
+    threshold is the training's ``collapse_opacity``) or stalls."""
     steps: int = spec(300, lo=1, hi=1_000_000)
     seed: int = spec(0, lo=0)
-    collapse_opacity: float = spec(0.01, lo=0.0, hi=1.0)   # mean held-out opacity below this: the field is empty
     stall_db: float = spec(1.0, lo=0.0, hi=100.0)          # less than this above an empty field's PSNR: stalled
 
 

@@ -17,6 +17,7 @@ from nerfpipe.config.finetune import (
     FinetuneTrainConfig,
     MSEMapConfig,
     eval_steps,
+    load_start_seed,
     sampler_knobs,
 )
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig, ImageDataConfig
@@ -33,6 +34,7 @@ from nerfpipe.config.nerf import (
 from nerfpipe.config.report import ReportConfig
 from nerfpipe.config.scenes import DynamicSceneConfig, StaticSceneConfig
 from nerfpipe.core.params import ConfigError, load_list, load_section, member_names, section
+from nerfpipe.image.metrics import METRICS
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
 
 SECTIONS = ("data", "ablate2d", "nerf", "train_static", "eval_static", "pretrain", "eval_pretrain", "weightmaps", "finetune",
@@ -67,10 +69,10 @@ def check_all(params: Mapping) -> list[str]:
     _only(params, "train_static", ("seeds", "train", "defaults", "variants"))
     _only(params, "pretrain", ("seeds", "train", "defaults", "models"))
     _only(params, "weightmaps", ("mse", "delta"))
-    _only(params, "finetune", ("seeds", "eval_at", "train", "eval", *SAMPLERS))
+    _only(params, "finetune", ("seeds", "start_seed", "eval_at", "train", "eval", *SAMPLERS))
     for sampler in SAMPLERS:
         _only(params, f"finetune.{sampler}", ("models", *sampler_knobs(sampler)))
-    _only(params, "stability", ("steps", "seed", "collapse_opacity", "stall_db", "lr_scales", "static", "dynamic"))
+    _only(params, "stability", ("steps", "seed", "stall_db", "lr_scales", "static", "dynamic"))
     load_section(ImageDataConfig, "data", params, keys=("image", "image_size"))
     load_section(StaticSceneConfig, "data.static", params)
     load_section(DynamicSceneConfig, "data.dynamic", params)
@@ -101,8 +103,11 @@ def check_all(params: Mapping) -> list[str]:
             raise ConfigError(f"weightmaps.delta.colour_model: {cfg.colour_model!r} is not a pretrained model "
                               f"(pretrain.models); defined: {', '.join(pretrained)}")
 
-    seeds = load_list("finetune.seeds", params)
-    _subset(seeds, pretrain_seeds, "finetune.seeds", "a pretrained seed (pretrain.seeds)")
+    load_list("finetune.seeds", params)
+    start = load_start_seed(params)
+    if start not in pretrain_seeds:
+        raise ConfigError(f"finetune.start_seed: {start!r} is not a pretrained seed (pretrain.seeds); defined: "
+                          f"{', '.join(map(str, pretrain_seeds))}")
     eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
     load_section(FinetuneTrainConfig, "finetune.train", params)
     load_section(FinetuneEvalConfig, "finetune.eval", params)
@@ -112,7 +117,7 @@ def check_all(params: Mapping) -> list[str]:
         load_section(SAMPLERS[sampler].knobs, f"finetune.{sampler}", params, keys=sampler_knobs(sampler))
     load_section(EvalFinetuneConfig, "eval_finetune", params)
 
-    load_section(StabilityConfig, "stability", params, keys=("steps", "seed", "collapse_opacity", "stall_db"))
+    load_section(StabilityConfig, "stability", params, keys=("steps", "seed", "stall_db"))
     for i, scale in enumerate(load_list("stability.lr_scales", params, float)):
         if not scale > 0:
             raise ConfigError(f"stability.lr_scales[{i}]: got {scale!r}, allowed: > 0 (a multiple of the learning rate)")
@@ -126,7 +131,26 @@ def check_all(params: Mapping) -> list[str]:
     _only(params, "capacity", ("steps", "seed", "tolerance_db", *TRAINING_GROUPS))
     load_section(CapacityConfig, "capacity", params, keys=("steps", "seed", "tolerance_db"))
     load_section(ReportConfig, "report", params)
+    _check_metric_sizes(params)
     return list(params)
+
+
+# Which scene's frames each evaluation section scores.
+EVALUATED_SCENES = (("eval_static", "data.static"), ("eval_pretrain", "data.dynamic"), ("eval_finetune", "data.dynamic"))
+
+
+def _check_metric_sizes(params: Mapping) -> None:
+    """Every perceptual metric an evaluation asks for fits the frames it scores and their moving crops (MS-SSIM
+    needs 44 px), so a size edit fails here and not at the evaluation after training. (Each section checks its
+    own crop; a crop is cut to the frame, so the frame bounds it too.)"""
+    for eval_key, scene_key in EVALUATED_SCENES:
+        resolution = section(params, f"{scene_key}.resolution")
+        wanted = section(params, eval_key).get("perceptual", ())
+        for name in wanted:
+            need = METRICS[name].min_size
+            if resolution < need:        # the section's own check covers its crop; a crop is cut to the frame
+                raise ConfigError(f"{scene_key}.resolution: got {resolution}, but {eval_key}.perceptual has {name}, "
+                                  f"which needs images of at least {need} px; allowed: >= {need}, or drop {name}")
 
 
 def _check_capacity_group(params: Mapping, group: str, fields: Mapping) -> FieldConfig:

@@ -34,6 +34,22 @@ def atomic_write_bytes(data: bytes, path: str | Path) -> None:
     _atomic_replace(Path(path), lambda fh: fh.write(data))
 
 
+def fsynced_torch_save(obj: Any, folder: str | Path) -> Path:
+    """torch.save into a new temporary file in ``folder``, fsynced; the caller renames it into place."""
+    import torch
+    fd, tmp = tempfile.mkstemp(prefix=".save.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            torch.save(obj, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    return Path(tmp)
+
+
 def atomic_torch_save(obj: Any, path: str | Path) -> None:
     """torch.save through a temporary file and a rename: a kill never leaves a half-written file."""
     import torch

@@ -12,6 +12,13 @@ import torch
 THREADS_ENV = "NERFPIPE_THREADS"
 
 
+def usable_cores() -> int:
+    """The cores this process may run on: its CPU affinity where the OS has one (Linux), else every core."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def pick_device(prefer: str = "auto") -> torch.device:
     """``auto`` takes CUDA when available and the CPU otherwise."""
     if prefer == "auto":
@@ -25,7 +32,7 @@ def configure_runtime(threads: int | None = None) -> dict:
     Returns what was set, for the run's summary. Call once at the start of a stage. (MKL's and OpenMP's settings
     are made on importing nerfpipe, before torch: :mod:`nerfpipe.runtime_env`.)"""
     if threads is None:
-        threads = int(os.environ.get(THREADS_ENV, 0)) or len(os.sched_getaffinity(0))
+        threads = int(os.environ.get(THREADS_ENV, 0)) or usable_cores()
     if torch.get_num_threads() != threads:
         torch.set_num_threads(threads)
     if torch.cuda.is_available():

@@ -18,7 +18,7 @@ from nerfpipe.nerf.model import render_views
 
 # Copied from a run's summary into its metrics: cost and the state of its sampler at the end of training.
 SUMMARY_KEYS = ("train_seconds", "ms_per_step", "steps", "samples_per_ray", "grid_fallbacks", "capacity_choice",
-                "final_val_opacity", "sampler_seconds", "precision")
+                "final_val_opacity", "sampler_seconds", "precision", "stopped_at")
 
 
 def view_metrics(renders: np.ndarray, gt: np.ndarray, masks: np.ndarray | None = None,

@@ -100,7 +100,8 @@ def finetune_run(pretrained: str | Path, sampler: str, train_cfg: FinetuneTrainC
                                lr_final=train_cfg.lr_final, precision=train_cfg.precision,
                                log_every=train_cfg.log_every, eval_every=10 ** 9, eval_views=len(val),
                                checkpoint_every=train_cfg.checkpoint_every, chunk=train_cfg.chunk,
-                               one_time_per_batch=False, grid_update_every=train_cfg.grid_update_every)
+                               one_time_per_batch=False, grid_update_every=train_cfg.grid_update_every,
+                               stop_collapsed_after=0)
     evaluator = EvalHook(steps, test, eval_cfg, device)
     hooks: list = [evaluator]
     refresh_every = getattr(knobs, "refresh_every", 0)

@@ -1,6 +1,7 @@
 """The fine-tuning stages as the pipeline runs them (report Secs. 5-6): run ``<model>-<sampler>-<seed>`` continues
-the pretrained run of that model and seed with a pixel sampler of the registry, reading the weight map its sampler
-draws from, and writes its model, logs and metrics file."""
+the pretrained run of that model and ``finetune.start_seed`` with a pixel sampler of the registry and its own seed,
+reading the weight map (of the start seed) its sampler draws from, and writes its model, logs and metrics file.
+Every run of a comparison starts from the same weights, as the report's did; the seeds vary what fine-tuning draws."""
 from __future__ import annotations
 
 import json
@@ -33,10 +34,12 @@ class FinetuneRun:
     steps: tuple[int, ...]
     data: SceneLoadConfig
     mse_map: MSEMapConfig | None
+    start_seed: int                 # the pretrained run (and weight maps) every fine-tuning run continues
 
 
 def finetune_member(model: str, seed: int, cfg: FinetuneRun) -> dict:
-    """Fine-tune the pretrained ``model`` of ``seed`` with ``cfg.sampler``; returns its metrics record."""
+    """Fine-tune the pretrained ``model`` of ``cfg.start_seed`` with ``cfg.sampler`` and ``seed``; returns its metrics
+    record."""
     layout = RunLayout("finetune", finetune_name(model, cfg.sampler, seed))
     scene = paths.scene_dir(DYNAMIC)
     train = load_split(cfg.data, scene, "train", dynamic=True)
@@ -45,14 +48,14 @@ def finetune_member(model: str, seed: int, cfg: FinetuneRun) -> dict:
     kind = SAMPLERS[cfg.sampler]
     maps, map_seconds = {}, 0.0
     if kind.weight_map is not None:
-        folder = paths.weightmap_dir(kind.weight_map, seed)
+        folder = paths.weightmap_dir(kind.weight_map, cfg.start_seed)
         map_seconds = read_json(folder / "info.json")["map_seconds"]
         maps = {name: np.load(folder / f"{name}.npy") for name in kind.arrays}
     summary, results = finetune_run(
-        RunLayout.of("pretrain", model, seed).out, cfg.sampler, cfg.train, cfg.eval, cfg.steps, train, val, test,
+        RunLayout.of("pretrain", model, cfg.start_seed).out, cfg.sampler, cfg.train, cfg.eval, cfg.steps, train, val, test,
         layout.out, seed=seed, device=pick_device(), knobs=cfg.knobs, maps=maps, mse_map=cfg.mse_map,
         log_dir=layout.logs, resume_dir=layout.resume, code_version=running_code_digest())
-    record = run_metrics(model, cfg.sampler, seed, summary, results, map_seconds)
+    record = {"start_seed": cfg.start_seed, **run_metrics(model, cfg.sampler, seed, summary, results, map_seconds)}
     write_json(record, paths.metrics_file("finetune", layout.run))
     layout.drop_resume()
     print(f"finetune {layout.run}: " + json.dumps({s: round(r["psnr"], 3) for s, r in results.items()}))

@@ -36,7 +36,7 @@ def stability_probe(group: str, member_name: str, lr_scale: float, cfg: Stabilit
     scene = paths.scene_dir(group)
     train_cfg = dataclasses.replace(member.train, steps=probe.steps, lr=member.train.lr * lr_scale,
                                     lr_final=member.train.lr_final * lr_scale, eval_every=probe.steps,
-                                    checkpoint_every=10 ** 9)
+                                    checkpoint_every=10 ** 9, stop_collapsed_after=0)
     dynamic = member.field.dynamic
     train = load_split(member.data, scene, "train", dynamic=dynamic)
     val = load_split(member.data, scene, "val", dynamic=dynamic, max_frames=train_cfg.eval_views)
@@ -55,7 +55,8 @@ def stability_probe(group: str, member_name: str, lr_scale: float, cfg: Stabilit
     result["background_psnr"] = stability.background_psnr(val.images[:train_cfg.eval_views], val.white_background)
     result["outcome"] = stability.outcome(result["diverged_at"], result["final_val_opacity"],
                                           result["final_val_psnr"], result["background_psnr"],
-                                          collapse_opacity=probe.collapse_opacity, stall_db=probe.stall_db)
+                                          collapse_opacity=member.train.collapse_opacity,
+                                          stall_db=probe.stall_db)
     result["peak_rss_mb"] = peak_rss_mb()
     write_json(result, paths.metrics_file("stability", stability_name(member_name, lr_scale)))
     return result

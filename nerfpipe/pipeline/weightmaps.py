@@ -53,7 +53,7 @@ def mse_map(seed: int, cfg: MapRun) -> dict:
     plot_mse_map(weights.reshape(len(train), train.H, train.W), train.images,
                  paths.figure_dir("weightmaps") / f"mse-{seed}.png", seed=seed, patch=cfg.map.patch,
                  exponent=cfg.map.exponent)
-    print(f"weightmap_mse@{seed}: {stats} in {seconds:.1f} s")
+    print(f"weightmap_mse (seed {seed}): {stats} in {seconds:.1f} s")
     return info
 
 
@@ -128,7 +128,7 @@ def delta_mask(seed: int, cfg: MapRun) -> dict:
     plot_delta_map(delta.reshape(n, train.H, train.W), mask.reshape(n, train.H, train.W), train.images,
                    train.masks, paths.figure_dir("weightmaps") / f"delta-{seed}.png", seed=seed, scores=chosen,
                    variant=m.mask, map_label=MAP_LABELS[MASK_VARIANTS[m.mask].source])
-    print(f"weightmap_delta@{seed}: " + ", ".join(
+    print(f"weightmap_delta (seed {seed}): " + ", ".join(
         f"{name} IoU {s.get('iou', math.nan):.3f} ({100 * s['mask_fraction']:.1f} %, {s['seconds']:.1f} s)"
         for name, (_, s) in variants.items()))
     return info

@@ -66,6 +66,16 @@ def ablation_section(inp: Inputs, dpi: int, width: float) -> list[str]:
     return out
 
 
+def stopped_lines(runs: pd.DataFrame) -> list[str]:
+    """One line per run that stopped early because its field collapsed (``train.stop_collapsed_after``)."""
+    if "stopped_at" not in runs or runs.empty:
+        return []
+    stopped = runs[runs["stopped_at"].fillna(0) > 0]
+    return [f"- {r['name']} seed {int(r['seed'])} collapsed (held-out opacity {r['final_val_opacity']:.4f}): stopped "
+            f"at step {int(r['stopped_at'])} of {int(r['steps'])} (`nerf.train.stop_collapsed_after`); its scores are "
+            f"those of a background-only render." for _, r in stopped.iterrows()] + ([""] if len(stopped) else [])
+
+
 def static_section(inp: Inputs) -> list[str]:
     t = inp.table("static")
     if t is None:
@@ -77,6 +87,7 @@ def static_section(inp: Inputs) -> list[str]:
                               "render_seconds_per_view"],
                           {"train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1, "render_seconds_per_view": 2},
                           pm=("psnr", "ssim", *perceptual)), ""]
+    out += stopped_lines(runs)
     out += render_claim(CLAIMS["static_pe"], runs) + render_claim(CLAIMS["static_dirs"], runs)
     out += _point_sampler_lines(t, runs)
     out += _planes_lines(t, runs)
@@ -146,6 +157,7 @@ def dynamic_section(inp: Inputs, moving_floor_db: float | None = None) -> list[s
                               *perceptual, "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray"],
                           {"train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1},
                           pm=("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", *perceptual)), ""]
+    out += stopped_lines(runs)
     out += render_claim(CLAIMS["dynamic"], runs, moving_floor_db)
     out += ["The report judged this on the real D-NeRF lego; the procedural scene's arm moves more than lego's "
             "shovel, which is where a deformation field should help.", ""]
@@ -194,9 +206,13 @@ def finetune_section(inp: Inputs, moving_floor_db: float | None = None) -> list[
         return ["_Fine-tuning table not found._", ""]
     runs = _ft_runs(inp)
     perceptual = [c for m in perceptual_names() for c in (m, f"{m}_moving") if c in t]
-    out = ["Every run continues the pretrained model of its seed (weights, optimiser state, occupancy grid and step) "
-           "with the same rays per step, learning-rate schedule and evaluation frames; only the pixel sampler "
-           "differs. `*_vs_uniform` is the paired difference to the uniform run of the same model and seed.", "",
+    start = int(runs["start_seed"].iloc[0]) if "start_seed" in runs and not runs.empty else 0
+    out = [f"Every run continues the pretrained model of seed {start} (weights, optimiser state, occupancy grid and "
+           "step), as the report fine-tuned one pretrained model per sampler, with the same rays per step, "
+           "learning-rate schedule and evaluation frames; only the pixel sampler differs, and the run's own seed "
+           "(its pixel draws and point jitter). So the comparisons hold for that starting model: their seeds vary "
+           "the fine-tuning, not the pretraining. `*_vs_uniform` is the paired difference to the uniform run of the "
+           "same model and seed.", "",
            markdown_table(t, ["model", "sampler", "step", "seeds", "psnr", "ssim", "psnr_moving", "ssim_moving",
                               *perceptual, "psnr_vs_uniform", "ssim_vs_uniform", "psnr_moving_vs_uniform",
                               "train_seconds", "sampler_seconds", "map_seconds", "fallbacks"],
@@ -229,7 +245,8 @@ def finetune_section(inp: Inputs, moving_floor_db: float | None = None) -> list[
             out += mask_lines(inp)
         out += render_claim(CLAIMS[key], runs, moving_floor_db)
     out += ["![curves](figures/finetune/curves.png)", "",
-            "![MSE weight map](figures/weightmaps/mse-0.png)", "", "![delta map](figures/weightmaps/delta-0.png)", ""]
+            f"![MSE weight map](figures/weightmaps/mse-{start}.png)", "",
+            f"![delta map](figures/weightmaps/delta-{start}.png)", ""]
     for model in dict.fromkeys(t["model"]):
         out += [f"![{model} frames](figures/finetune/{model}_frames.png)", "",
                 f"![{model} crops](figures/finetune/{model}_crops.png)", ""]

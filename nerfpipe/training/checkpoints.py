@@ -5,16 +5,20 @@ The scratch folder (``checkpoints/<stage>/<run>/`` in the stages) is not a DVC o
 outputs before it reruns the stage unless they are ``persist: true``, and it never run-caches a stage with a
 persist output. So the checkpoint lives beside the outputs (git- and DVC-ignored) and is deleted once the stage
 has written them. ``checkpoint.pt`` is the latest, ``checkpoint.prev.pt`` the one before: a truncated or garbage
-latest file is reported by name and the previous one is used (or training restarts from scratch).
+latest file is reported by name and the previous one is used (or training restarts from scratch). A save never
+leaves a moment without a loadable latest file: the new one is written and fsynced under a temporary name, the
+current latest is hard-linked as the previous, and only then does the new file take the latest's name.
 """
 from __future__ import annotations
 
+import contextlib
+import os
 import shutil
 from pathlib import Path
 
 import torch
 
-from nerfpipe.core.files import atomic_torch_save
+from nerfpipe.core.files import atomic_torch_save, fsynced_torch_save
 
 LATEST, PREVIOUS = "checkpoint.pt", "checkpoint.prev.pt"
 
@@ -58,11 +62,33 @@ class ResumeStore:
         return None
 
     def save(self, state: dict) -> None:
-        """Keep the current latest as the previous one, then write the new latest atomically."""
+        """Write the new latest beside the old one, keep the old one as the previous, then rename the new one over
+        the latest: a kill at any instant leaves a loadable ``checkpoint.pt`` (the old or the new)."""
         self.folder.mkdir(parents=True, exist_ok=True)
-        if self.latest.is_file():
-            self.latest.replace(self.previous)
-        atomic_torch_save({**state, "fingerprint": self.fingerprint}, self.latest)
+        state = {**state, "fingerprint": self.fingerprint}
+        if not self.latest.is_file():
+            atomic_torch_save(state, self.latest)
+            return
+        tmp = fsynced_torch_save(state, self.folder)
+        try:
+            self._keep_as_previous()
+            os.replace(tmp, self.latest)
+        except BaseException:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+            raise
+
+    def _keep_as_previous(self) -> None:
+        """The current latest becomes the previous too (a hard link, so the latest stays in place; a copy where the
+        file system has no links)."""
+        link = self.folder / f".{PREVIOUS}.link"
+        with contextlib.suppress(FileNotFoundError):
+            link.unlink()
+        try:
+            os.link(self.latest, link)
+        except OSError:
+            shutil.copy2(self.latest, link)
+        os.replace(link, self.previous)
 
     def clear(self) -> None:
         shutil.rmtree(self.folder, ignore_errors=True)

@@ -84,6 +84,7 @@ class TrainSummary:
     pixel_sampler: dict = field(default_factory=dict)
     capacity_choice: str = ""     # the capacity candidate a `model: auto` member trained ("" otherwise)
     precision: str = ""           # what the configured precision resolved to on this machine (fp32 or bf16)
+    stopped_at: int = 0           # the step a collapsed run stopped at (train.stop_collapsed_after); 0: ran to `steps`
 
 
 def queries_per_ray(out: dict, cfg: FieldConfig) -> float:
@@ -160,7 +161,8 @@ class NeRFTrainer:
             config_to_dict(field_cfg), asdict(train_cfg), seed, data_digest(train_data), data_digest(val_data),
             code_version or provenance.code_digest(Path(__file__)), self.sampler.describe(), self.precision,
             None if init_from is None else array_digest(*[p.detach().cpu().numpy() for p in self.model.parameters()]))
-        self.state = TrainState(self.start_step, 0.0, {"samples_total": 0.0, "sampler_seconds": 0.0})
+        self.state = TrainState(self.start_step, 0.0, {"samples_total": 0.0, "sampler_seconds": 0.0,
+                                                       "collapsed_evals": 0})
         self.resumed_from = self.start_step
         self.log: RunLog | None = None
         self.eval_indices = list(range(min(train_cfg.eval_views, len(val_data))))
@@ -285,49 +287,66 @@ class NeRFTrainer:
         self.state.save(store, self._stateful(), self._generators(),
                         extra={"sampler": self.sampler.state(), "hooks": [h.state() for h in self.hooks]})
 
-    def summary(self, final_val: float, final_opacity: float) -> TrainSummary:
+    def collapsed(self, opacity: float) -> bool:
+        """Count an evaluation that found the field empty; True once ``stop_collapsed_after`` did in a row."""
+        counters = self.state.counters
+        empty = not opacity >= self.cfg.collapse_opacity             # NaN too
+        counters["collapsed_evals"] = counters.get("collapsed_evals", 0) + 1 if empty else 0
+        return self.stop_due()
+
+    def stop_due(self) -> bool:
+        return 0 < self.cfg.stop_collapsed_after <= self.state.counters.get("collapsed_evals", 0)
+
+    def summary(self, final_val: float, final_opacity: float, stopped: bool = False) -> TrainSummary:
         cfg, state, grid = self.cfg, self.state, self.model.grid
-        done = cfg.steps - self.resumed_from
+        done = state.step - self.resumed_from
         return TrainSummary(
             steps=cfg.steps, start_step=self.start_step, train_seconds=state.train_seconds,
             ms_per_step=1e3 * (state.train_seconds - self._seconds_at_resume) / done if done else math.nan,
             params=self.model.parameter_count(), final_val_psnr=final_val, final_val_opacity=final_opacity,
             resumed_from=self.resumed_from,
-            samples_per_ray=state.counters["samples_total"] / max(cfg.steps - self.start_step, 1), seed=self.seed,
+            samples_per_ray=state.counters["samples_total"] / max(state.step - self.start_step, 1), seed=self.seed,
             sampler_seconds=state.counters["sampler_seconds"], peak_rss_mb=peak_rss_mb(),
             grid_fallbacks=0 if grid is None else int(grid.fallbacks),
             occupied_fraction=math.nan if grid is None else grid.occupied_fraction,
-            pixel_sampler=self.sampler.describe(), precision=self.precision)
+            pixel_sampler=self.sampler.describe(), precision=self.precision, stopped_at=state.step if stopped else 0)
 
     # ------------------------------------------------------------------------------------------ the loop
     def train(self, out_dir: str | Path, *, store: ResumeStore | None = None, progress: bool = True) -> TrainSummary:
         """Steps to ``train_cfg.steps`` with logs, hooks, evaluations every ``eval_every`` and checkpoints every
-        ``checkpoint_every`` steps; writes ``out_dir/model.pt`` and ``out_dir/summary.json``."""
+        ``checkpoint_every`` steps (fewer where ``stop_collapsed_after`` evaluations in a row found the field empty);
+        writes ``out_dir/model.pt`` and ``out_dir/summary.json``."""
         cfg, state = self.cfg, self.state
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         self._seconds_at_resume = state.train_seconds
         self.model.train()
         final_val, final_opacity = math.nan, math.nan
+        stopped = self.stop_due()      # resumed from the checkpoint a collapsed run stopped at
         bar = progress_bar(cfg.steps - self.start_step, f"train {self.field_cfg.field}", enabled=progress,
                            initial=state.step - self.start_step, unit="step")
-        while state.step < cfg.steps:
+        while state.step < cfg.steps and not stopped:
             loss = self.step()
             if state.step % cfg.log_every == 0 or state.step == cfg.steps:
                 bar.set_postfix(psnr=f"{self.log_training(loss):.2f}")
             self.run_hooks()
             if state.step % cfg.eval_every == 0 or state.step == cfg.steps:
                 final_val, final_opacity = self.evaluate()
-            if state.step % cfg.checkpoint_every == 0 or state.step == cfg.steps:
+                stopped = self.collapsed(final_opacity)
+            if state.step % cfg.checkpoint_every == 0 or state.step == cfg.steps or stopped:
                 self.checkpoint(store)
                 if os.environ.get(STOP_AFTER_STEP_ENV) and state.step >= int(os.environ[STOP_AFTER_STEP_ENV]):
                     raise SystemExit(f"stopped after the checkpoint of step {state.step} ({STOP_AFTER_STEP_ENV})")
             bar.update(1)
+            if stopped:
+                print(f"stopping {self.field_cfg.field} at step {state.step}: {cfg.stop_collapsed_after} evaluations "
+                      f"in a row found it collapsed (held-out opacity {final_opacity:.4f} < {cfg.collapse_opacity})")
+                break
         bar.close()
         if math.isnan(final_val):  # resumed from a checkpoint of the last step: the curve has its row already
             final_val, final_opacity = self.evaluate(log_it=False)
         save_model(self.model, out_dir / MODEL_FILE, step=state.step, optimizer=self.optimizer.state_dict())
-        summary = self.summary(final_val, final_opacity)
+        summary = self.summary(final_val, final_opacity, stopped)
         write_json(asdict(summary), out_dir / SUMMARY_FILE)
         return summary
 
