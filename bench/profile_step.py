@@ -6,7 +6,7 @@ trainer, renderer and fields: grid_update, pixel_batch (draw and gather rays), o
 lookup, selection), encode (positional encodings), mlp (field networks, forward), composite (volume rendering),
 backward, optimizer; "other" is the rest of the step (loss, logging arithmetic, Python). Asserts nothing.
 
-    python -m bench.profile_step [--models nerf5d tnerf dnerf] [--warmup 300] [--steps 48]
+    python -m bench.profile_step [--models nerf5d tnerf dnerf] [--warmup 300] [--steps 48] [--precision fp32 bf16]
     python -m bench.profile_step --models nerf5d --warmup 3 --steps 5 --field depth=8 width=256 'skips=[4]' \
         point_sampler=hierarchical n_coarse=64 n_fine=128 fine_network=true     # the report's 5D NeRF
 """
@@ -68,6 +68,8 @@ def main() -> None:
     ap.add_argument("--warmup", type=int, default=300)
     ap.add_argument("--steps", type=int, default=48)
     ap.add_argument("--batch-rays", type=int, default=None)
+    ap.add_argument("--precision", nargs="+", default=[None], metavar="P",
+                    help="fp32 / bf16 (several: each model at each; default: the params' own)")
     ap.add_argument("--json", default=None, help="also write the results here")
     ap.add_argument("--field", nargs="+", default=[], metavar="KEY=VALUE",
                     help="field keys (YAML values) over train_static.defaults and pretrain.defaults")
@@ -83,15 +85,18 @@ def main() -> None:
     overrides = {} if args.batch_rays is None else {"batch_rays": args.batch_rays}
     results = []
     print(f"threads={info['threads']} torch={torch.__version__}")
-    header = f"{'model':<8} {'rays':>5} {'ms/step':>8} {'rays/s':>8} {'q/ray':>6} " + " ".join(f"{p[:9]:>9}" for p in
+    header = f"{'model':<11} {'prec.':<6} {'rays':>5} {'ms/step':>8} {'rays/s':>8} {'q/ray':>6} " + " ".join(f"{p[:9]:>9}" for p in
                                                                                          (*PHASES, "other"))
     print(header)
     for name in args.models:
-        r = profile_model(params, name, args.warmup, args.steps, overrides)
-        results.append(r)
-        print(f"{name:<8} {r['batch_rays']:>5} {r['ms_per_step']:>8.1f} {r['rays_per_second']:>8.0f} "
-              f"{r['queries_per_ray']:>6.1f} " + " ".join(f"{r['phases_ms'][p]:>9.1f}" for p in (*PHASES, "other")),
-              flush=True)
+        for precision in args.precision:
+            r = profile_model(params, name, args.warmup, args.steps,
+                              {**overrides, **({"precision": precision} if precision else {})})
+            r["precision"] = precision or "params"
+            results.append(r)
+            print(f"{name:<11} {r['precision']:<6} {r['batch_rays']:>5} {r['ms_per_step']:>8.1f} "
+                  f"{r['rays_per_second']:>8.0f} {r['queries_per_ray']:>6.1f} "
+                  + " ".join(f"{r['phases_ms'][p]:>9.1f}" for p in (*PHASES, "other")), flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))
 

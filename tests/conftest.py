@@ -104,6 +104,8 @@ def _build_tiny_run(base: Path):
     from tests.pipeline_utils import TinyRun, copy_repo, dvc, edit_params, git_commit, tiny_run_params
     repo = copy_repo(base / "repo")
     edit_params(repo, tiny_run_params)
-    out = dvc(repo, "repro").stdout
+    # every stage process records the files it opens (tests/audit/sitecustomize.py, tests/test_undeclared_files.py)
+    audit = {"NERFPIPE_AUDIT_DIR": str(base / "audit"), "PYTHONPATH": str(REPO / "tests" / "audit")}
+    out = dvc(repo, "repro", env=audit).stdout
     git_commit(repo, "tiny run")
     return TinyRun(repo, out)

@@ -132,6 +132,60 @@ def lock_problems(repo: Path) -> list[str]:
     return problems
 
 
+def audit_records(folder: Path) -> list[dict]:
+    """The per-process file records of tests/audit/sitecustomize.py (one JSON per process) in ``folder``."""
+    import json
+    return [json.loads(p.read_text()) for p in sorted(Path(folder).glob("*.json"))]
+
+
+# Files a stage may touch without declaring them: its own resume scratch (not a DVC output by design,
+# nerfpipe.training.checkpoints), DVC's and git's internals, and Python's own (code deps are checked separately).
+UNDECLARED_OK = ("checkpoints/", ".dvc/", ".git/")
+IGNORE_FILES = (".gitignore", ".dvcignore")      # read by DVCLive's and DVC's repository scans
+
+
+def undeclared_files(repo: Path, records: list[dict], stages: list[dict] | None = None) -> tuple[list[str], set[str]]:
+    """Repository files a stage process read that are neither its deps (params.yaml for its params) nor its outs,
+    and files it wrote that are not its outs; and the names of the stages the records matched. ``stages``: the
+    records of :func:`stage_records` with their outs (default: ``repo``'s dvc.yaml)."""
+    repo = Path(repo).resolve()
+    if stages is None:
+        outs: dict[str, list[str]] = {}
+        for name, out in stage_outputs(repo):
+            outs.setdefault(name, []).append(out)
+        stages = [{**s, "outs": outs.get(s["name"], [])} for s in stage_records(repo)]
+    by_cmd = {s["cmd"].removeprefix("python -m ").strip(): s for s in stages}
+    problems, seen = [], set()
+    for rec in records:
+        script = Path(rec["argv"][0])
+        if script.parent.name != "stages" or script.suffix != ".py":
+            continue                                        # DVC itself, git, pip, ...
+        cmd = " ".join([f"stages.{script.stem}", *rec["argv"][1:]])
+        stage = by_cmd.get(cmd)
+        if stage is None:
+            problems.append(f"a process ran {cmd!r}, the command of no stage")
+            continue
+        seen.add(stage["name"])
+        declared = [d.rstrip("/") for d in (*stage["deps"], *stage["outs"])]
+        for item in rec["opened"]:
+            try:
+                rel = Path(item["path"]).resolve().relative_to(repo).as_posix()
+            except ValueError:
+                continue                                    # outside the repository
+            if rel.endswith((".py", ".pyc")) or rel.startswith(UNDECLARED_OK) or Path(rel).name in IGNORE_FILES:
+                continue
+            name = Path(rel).name
+            if item["write"] and name.startswith(".") and name.endswith(".tmp"):    # an atomic write's temporary
+                rel = str(Path(rel).with_name(name[1:].rsplit(".", 2)[0]))          # file: .<name>.<random>.tmp
+            if rel == "params.yaml" and stage["params"]:
+                continue
+            allowed = [o.rstrip("/") for o in stage["outs"]] if item["write"] else declared
+            if not any(rel == d or rel.startswith(d + "/") for d in allowed):
+                problems.append(f"{stage['name']}: {'wrote' if item['write'] else 'read'} {rel}, which is not "
+                                f"{'an out' if item['write'] else 'a dep or an out'} of the stage")
+    return problems, seen
+
+
 def _script(cmd: str) -> tuple[str, list[str]]:
     argv = shlex.split(cmd)
     if argv[:2] != ["python", "-m"]:
