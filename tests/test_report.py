@@ -161,3 +161,17 @@ def test_memory_table_finds_each_groups_largest_peak_and_the_report_flags_the_bu
     assert table.loc["static", "runs"] == 2
     text = "\n".join(memory_lines(Inputs(tmp_path, tmp_path, tmp_path, tmp_path, tmp_path)))
     assert "2300 MB (static nerf5d-1), is over the 2048 MB budget" in text
+
+
+def test_the_header_names_the_cpu_model_and_the_precisions_the_runs_recorded(tmp_path):
+    from nerfpipe.reporting.report import cpu_model, run_precisions
+    cpuinfo = tmp_path / "cpuinfo"
+    cpuinfo.write_text("processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel name\t: AMD EPYC 7B13\nflags\t: avx2\n")
+    assert cpu_model(cpuinfo) == "AMD EPYC 7B13"
+    inp = _inputs(tmp_path)
+    _metric(inp, "group_a", "a-0", precision="bf16")         # groups no section reads: the header scans them all
+    _metric(inp, "group_a", "a-1", precision="bf16")
+    _metric(inp, "group_b", "b-0", precision="fp32")
+    _metric(inp, "group_b", "delta-0", iou=0.2)              # records no training precision
+    assert run_precisions(inp.metrics) == {"bf16": 2, "fp32": 1}
+    assert "they trained with: bf16 (2 runs), fp32 (1 runs)" in build_report(inp, {})
