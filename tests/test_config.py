@@ -176,3 +176,32 @@ def test_check_params_refuses_sizes_a_metric_cannot_score(edit, message):
     for key in ("eval_static", "eval_pretrain", "eval_finetune"):      # without MS-SSIM the same sizes are fine
         bad[key]["perceptual"] = [m for m in bad[key]["perceptual"] if m not in ("msssim", "vif")]
     check_all(bad)
+
+
+def test_a_narrowed_member_set_gets_every_dangling_key_and_edits_that_make_it_pass():
+    """Keeping one static variant and one dynamic model leaves keys in capacity, stability, weightmaps and finetune
+    naming removed members: one error lists them all, each with an edit, and the edits together pass the check."""
+    import copy
+    import re
+
+    from nerfpipe.config.pipeline import check_all
+    from nerfpipe.core.params import load_params
+    params = load_params(REPO / "params.yaml")
+    narrow = copy.deepcopy(params)
+    narrow["train_static"]["variants"] = {"nerf3d": narrow["train_static"]["variants"]["nerf3d"]}
+    narrow["pretrain"]["models"] = {"dnerf": narrow["pretrain"]["models"]["dnerf"]}
+    with pytest.raises(ConfigError) as err:
+        check_all(narrow)
+    message = str(err.value)
+    edits = dict(e.split(": ", 1) for e in re.findall(r"\(edit: ([^)]*)\)", message))
+    assert message.startswith("capacity.static.member[0]: 'nerf5d' is not a member of train_static.variants")
+    assert edits == {"capacity.static.member": "nerf3d", "capacity.dynamic.member": "dnerf",
+                     "weightmaps.delta.colour_model": "dnerf",
+                     "finetune.uniform.models": "[dnerf]", "finetune.delta.models": "[]", "stability.static": "[]"}
+    for key, value in edits.items():
+        *parents, last = key.split(".")
+        node = narrow
+        for part in parents:
+            node = node[part]
+        node[last] = yaml.safe_load(value)
+    check_all(narrow)

@@ -82,12 +82,14 @@ def check_all(params: Mapping) -> list[str]:
     for name in member_names("ablate2d.configs", params):
         load_section(Fit2DModelConfig, f"ablate2d.configs.{name}", params)
 
+    runs = {group: {n: member_run(params, group, n).field for n in member_names(f"{g.stage}.{g.members}", params)}
+            for group, g in TRAINING_GROUPS.items()}             # each member's own keys first, then who names them
+    _check_member_references(params)
     members = {}      # stage -> member -> its field (an auto member: the sized member's, the kind it will have)
     for group, g in TRAINING_GROUPS.items():
-        runs = {n: member_run(params, group, n).field for n in member_names(f"{g.stage}.{g.members}", params)}
         group_eval(params, group)
-        sized = _check_capacity_group(params, group, runs)
-        members[g.stage] = {n: sized if f is None else f for n, f in runs.items()}
+        sized = _check_capacity_group(params, group, runs[group])
+        members[g.stage] = {n: sized if f is None else f for n, f in runs[group].items()}
 
     pretrained = tuple(members["pretrain"])
     pretrain_seeds = load_list("pretrain.seeds", params)
@@ -151,6 +153,73 @@ def _check_metric_sizes(params: Mapping) -> None:
             if resolution < need:        # the section's own check covers its crop; a crop is cut to the frame
                 raise ConfigError(f"{scene_key}.resolution: got {resolution}, but {eval_key}.perceptual has {name}, "
                                   f"which needs images of at least {need} px; allowed: >= {need}, or drop {name}")
+
+
+def _raw(params: Mapping, key: str, default=None):
+    try:
+        return section(params, key)
+    except ConfigError:
+        return default
+
+
+def _member_reference_edits(params: Mapping) -> list[tuple[str, str]]:
+    """(problem, edit) for every key that names a training member, pretrained model or seed that is not defined:
+    after a member set is narrowed, every such key at once, each with the value that makes it valid (a list keeps
+    its defined names; a single name becomes the first defined one of the right kind)."""
+    try:
+        groups = {group: member_names(f"{g.stage}.{g.members}", params) for group, g in TRAINING_GROUPS.items()}
+    except ConfigError:
+        return []                            # the member sets themselves are wrong: the full check says how
+    out = []
+
+    def missing_one(key: str, allowed: tuple, what: str, index: bool = True, pick=None) -> None:
+        value = _raw(params, key)
+        if isinstance(value, str) and value not in allowed:
+            choice = next((n for n in allowed if pick is None or pick(n)), None)
+            out.append((f"{key}{'[0]' if index else ''}: {value!r} is not {what}; defined: {', '.join(allowed)}",
+                        f"{key}: {choice}" if choice else f"{key}: (no defined one fits; define one)"))
+
+    def missing_list(key: str, allowed: tuple, what: str) -> None:
+        value = _raw(params, key)
+        if isinstance(value, list):
+            bad = [(i, v) for i, v in enumerate(value) if v not in allowed]
+            if bad:
+                i, v = bad[0]
+                kept = [v for v in value if v in allowed]
+                out.append((f"{key}[{i}]: {v!r} is not {what}; defined: {', '.join(map(str, allowed))}",
+                            f"{key}: [{', '.join(map(str, kept))}]"))
+
+    for group, g in TRAINING_GROUPS.items():
+        own = lambda n, g=g: not is_auto(_raw(params, f"{g.stage}.{g.members}.{n}"))
+        missing_one(f"capacity.{group}.member", groups[group], f"a member of {g.stage}.{g.members}", pick=own)
+    pretrained = groups["dynamic"]
+    what = "a pretrained model (pretrain.models)"
+    deforms = lambda n: (_raw(params, f"pretrain.models.{n}") or {}).get("field") == "dnerf"
+    missing_one("weightmaps.mse.model", pretrained, what)
+    missing_one("weightmaps.delta.model", pretrained, what, pick=deforms)
+    variants = _raw(params, "weightmaps.delta.variants", [])
+    if isinstance(variants, list) and any(MASK_VARIANTS[v].source.startswith("colour") for v in variants
+                                          if v in MASK_VARIANTS):
+        missing_one("weightmaps.delta.colour_model", pretrained, what, index=False)
+    seeds, start = _raw(params, "pretrain.seeds"), _raw(params, "finetune.start_seed")
+    if isinstance(seeds, list) and seeds and isinstance(start, int) and start not in seeds:
+        out.append((f"finetune.start_seed: {start!r} is not a pretrained seed (pretrain.seeds); defined: "
+                    f"{', '.join(map(str, seeds))}", f"finetune.start_seed: {seeds[0]}"))
+    for sampler in SAMPLERS:
+        missing_list(f"finetune.{sampler}.models", pretrained, what)
+    for group, g in TRAINING_GROUPS.items():
+        missing_list(f"stability.{group}", groups[group], f"a member of {g.stage}.{g.members}")
+    return out
+
+
+def _check_member_references(params: Mapping) -> None:
+    """One error for every key a narrowed member set left dangling, with the edits that fix them all."""
+    edits = _member_reference_edits(params)
+    if edits:
+        first, edit = edits[0]
+        more = "".join(f"; {p} (edit: {e})" for p, e in edits[1:])
+        raise ConfigError(f"{first} (edit: {edit}){more}" if not more else
+                          f"{first} (edit: {edit}); and {len(edits) - 1} more{more}")
 
 
 def _check_capacity_group(params: Mapping, group: str, fields: Mapping) -> FieldConfig:
