@@ -91,31 +91,21 @@ def check_all(params: Mapping) -> list[str]:
         sized = _check_capacity_group(params, group, runs[group])
         members[g.stage] = {n: sized if f is None else f for n, f in runs[group].items()}
 
-    pretrained = tuple(members["pretrain"])
-    pretrain_seeds = load_list("pretrain.seeds", params)
+    load_list("pretrain.seeds", params)
     for kind, cls in (("mse", MSEMapConfig), ("delta", DeltaMapConfig)):
-        cfg = load_section(cls, f"weightmaps.{kind}", params)
-        _subset((cfg.model,), pretrained, f"weightmaps.{kind}.model", "a pretrained model (pretrain.models)")
+        cfg = load_section(cls, f"weightmaps.{kind}", params)      # the names it gives: _check_member_references
         if kind == "delta" and members["pretrain"][cfg.model].field != "dnerf":
             raise ConfigError(f"weightmaps.delta.model: {cfg.model!r} is a "
                               f"{members['pretrain'][cfg.model].field!r} field without a deformation; name a "
                               f"dnerf model")
-        colour = kind == "delta" and any(MASK_VARIANTS[v].source.startswith("colour") for v in cfg.variants)
-        if colour and cfg.colour_model not in pretrained:
-            raise ConfigError(f"weightmaps.delta.colour_model: {cfg.colour_model!r} is not a pretrained model "
-                              f"(pretrain.models); defined: {', '.join(pretrained)}")
 
     load_list("finetune.seeds", params)
-    start = load_start_seed(params)
-    if start not in pretrain_seeds:
-        raise ConfigError(f"finetune.start_seed: {start!r} is not a pretrained seed (pretrain.seeds); defined: "
-                          f"{', '.join(map(str, pretrain_seeds))}")
+    load_start_seed(params)
     eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
     load_section(FinetuneTrainConfig, "finetune.train", params)
     load_section(FinetuneEvalConfig, "finetune.eval", params)
     for sampler in SAMPLERS:
-        models = load_list(f"finetune.{sampler}.models", params, str, allow_empty=True)
-        _subset(models, pretrained, f"finetune.{sampler}.models", "a pretrained model (pretrain.models)")
+        load_list(f"finetune.{sampler}.models", params, str, allow_empty=True)
         load_section(SAMPLERS[sampler].knobs, f"finetune.{sampler}", params, keys=sampler_knobs(sampler))
     load_section(EvalFinetuneConfig, "eval_finetune", params)
 
@@ -125,7 +115,6 @@ def check_all(params: Mapping) -> list[str]:
             raise ConfigError(f"stability.lr_scales[{i}]: got {scale!r}, allowed: > 0 (a multiple of the learning rate)")
     for group, g in TRAINING_GROUPS.items():
         probed = load_list(f"stability.{group}", params, str, allow_empty=True)
-        _subset(probed, tuple(members[g.stage]), f"stability.{group}", f"a member of {g.stage}.{g.members}")
         for i, name in enumerate(probed):
             if is_auto(section(params, f"{g.stage}.{g.members}.{name}")):
                 raise ConfigError(f"stability.{group}[{i}]: {name!r} is `model: auto`; a stability probe needs a "
