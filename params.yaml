@@ -157,10 +157,13 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     chunk: 8192
   delta:
     model: dnerf            # a pretrained D-NeRF: its deformation dx marks the moving region
-    mask: colour            # the mask the delta sampler draws from: the best of `variants` by IoU (seed 0: colour
-                            # 0.241, colour_deviation 0.165, render_per_frame 0.117, report 0.079; report table)
-    variants: [report, render, render_after_t0, render_per_frame, colour, colour_deviation]   # scored vs the true motion
+    mask: occupancy_above_floor   # the best of `variants` by IoU over both pretrained seeds' models: 0.630 / 0.676
+                            # (occupancy 0.636 / 0.568, colour 0.249 / 0.245, report 0.079 / 0.029; bench/mask_seeds.py)
+    variants: [report, render, render_after_t0, render_per_frame, occupancy, occupancy_on_hits, occupancy_above_floor,
+               colour, colour_deviation]   # each scored against the true motion
     n_samples: 16           # equally spaced points per ray (over the scene box); 64 costs 4x the time
+    occupancy_times: 6      # the occupancy change compares each point with itself at 6 times evenly spaced over [0, 1]
+                            # (4: 0.7x the time, IoU 0.580 / 0.624)
     colour_model: tnerf     # the colour-variance mask's model (any pretrained model)
     colour_times: 6         # times evenly spaced over [0, 1] at which it renders every training ray (8: 1.3x the time)
     threshold: {method: otsu, value: 0.0}   # otsu | quantile (value in (0, 1)) | absolute (value >= 0)

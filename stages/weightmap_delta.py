@@ -1,6 +1,7 @@
-"""Stage weightmap_delta: the delta map and moving-region mask of report Sec. 6 from the pretrained D-NeRF
-weightmaps.delta.model of that seed: per training pixel the sum of |dx|_1 over equally spaced points of its ray,
-thresholded; scored against the ground-truth motion masks where the scene has them (metrics/weightmaps/)."""
+"""Stage weightmap_delta: the moving-region masks of report Sec. 6 from the pretrained D-NeRF
+weightmaps.delta.model of that seed (the report's: per training pixel the sum of |dx|_1 over equally spaced points
+of its ray, thresholded; and the variants of weightmaps.delta.variants), each scored against the ground-truth
+motion masks where the scene has them (metrics/weightmaps/); the sampler draws from weightmaps.delta.mask."""
 from __future__ import annotations
 
 import argparse

@@ -1,5 +1,6 @@
 """Weight maps: block MSE by hand on an image whose size is not a multiple of the patch, the power and
 normalisation, the delta map of a zero and of a rigid deformation, thresholds and mask scores; config errors."""
+import math
 from pathlib import Path
 
 import numpy as np
@@ -168,6 +169,128 @@ def test_a_deformation_of_empty_space_gives_no_mask_under_render_weighting():
     report, _ = variant_mask(plain, data.times, _variant("report"), "otsu", 0.0)
     # the report's plain sum marks every ray of every frame after t = 0: Otsu splits frame 0 from the rest
     assert report[1:].all() and not report[0].any()
+
+
+OCCUPANCY_VARIANTS = ["occupancy", "occupancy_on_hits", "occupancy_above_floor"]
+
+
+def _two_boxes(t):
+    """A static box around (0, -0.4, 0) and a moving one around (c, 0.4, 0), c = 0.3 before t = 0.6 and -0.3 after
+    (half-size 0.2): point predicates for each, and c."""
+    c = 0.3 if t < 0.6 else -0.3
+    inside = lambda x, cx, cy: ((x[:, 0] - cx).abs() < 0.2) & ((x[:, 1] - cy).abs() < 0.2) & (x[:, 2].abs() < 0.2)
+    return (lambda x: inside(x, 0.0, -0.4)), (lambda x: inside(x, c, 0.4)), c
+
+
+def _truth_of(data, region) -> np.ndarray:
+    """The pixels whose ray crosses ``region(t)`` (a point predicate) at the frame's time (points 1 mm apart)."""
+    from nerfpipe.nerf.cameras import get_rays
+    depths = torch.linspace(3.0, 5.0, 2001)
+    out = []
+    for t, pose in zip(data.times, data.poses):
+        o, d = get_rays(data.H, data.W, data.focal, torch.from_numpy(pose))
+        x = o.reshape(-1, 1, 3) + depths[None, :, None] * d.reshape(-1, 1, 3)
+        out.append(region(float(t))(x.reshape(-1, 3)).reshape(-1, len(depths)).any(dim=1).numpy())
+    return np.stack(out)
+
+
+def _occupancy_maps(data, density):
+    from nerfpipe.guided.weightmaps import occupancy_change, opacity_map, ray_map
+    change = occupancy_change(density, np.linspace(0.0, 1.0, 6), spacing=4.0 / 64)
+    return (ray_map(change, data, 64, torch.device("cpu"), density=density).reshape(len(data), -1),
+            opacity_map(density, data, 64, torch.device("cpu")).reshape(len(data), -1))
+
+
+def test_the_occupancy_change_by_hand():
+    from nerfpipe.guided.weightmaps import occupancy_change
+    # sigma = 10 t, spacing 0.1: alpha(s) = 1 - exp(-s); at t = 0.5 against s = 0 and 1:
+    # (alpha(0.5) + alpha(1) - alpha(0.5)) / 2 = (1 - exp(-1)) / 2
+    change = occupancy_change(lambda x, t: 10.0 * t[:, 0], np.array([0.0, 1.0]), spacing=0.1)
+    got = change(torch.zeros(3, 3), torch.full((3, 1), 0.5))
+    assert got.shape == (3,) and torch.allclose(got, torch.full((3,), (1 - math.exp(-1)) / 2))
+    with pytest.raises(ValueError, match="at least 2 times"):
+        occupancy_change(lambda x, t: x[:, 0], np.array([0.5]), spacing=0.1)
+    with pytest.raises(ValueError, match="spacing > 0"):
+        occupancy_change(lambda x, t: x[:, 0], np.array([0.0, 1.0]), spacing=0.0)
+
+
+def test_the_opacity_map_is_one_through_matter_and_zero_past_it():
+    from nerfpipe.guided.weightmaps import opacity_map
+    data = _box_scene(times=(0.0,))
+    box = _box(0.0)
+    opacity = opacity_map(lambda x, t: box(x).float() * 50.0, data, 64, torch.device("cpu")).reshape(1, -1)
+    truth = _truth(data)
+    # the rays crossing the box's 0.6 of matter keep exp(-50 * 0.6) of the light: opacity 1 to 1e-13
+    assert np.allclose(opacity[truth], 1.0) and np.all(opacity[~truth] == 0.0)
+
+
+@pytest.mark.parametrize("name", OCCUPANCY_VARIANTS)
+def test_a_box_moving_beside_a_static_one_is_the_occupancy_mask(name):
+    from nerfpipe.guided.weightmaps import variant_mask
+    data = _box_scene()                          # times 0.25 ... 1: the moving box jumps at t = 0.6
+
+    def density(x, t):
+        static, moving, _ = _two_boxes(float(t[0]))
+        return (static(x) | moving(x)).float() * 50.0
+    change, opacity = _occupancy_maps(data, density)
+    mask, _ = variant_mask(change, data.times, _variant(name), "otsu", 0.0, opacity=opacity)
+    truth = _truth_of(data, lambda t: _two_boxes(t)[1])
+    assert truth.any() and _truth_of(data, lambda t: _two_boxes(t)[0]).any()
+    assert mask_scores(mask, truth)["iou"] == 1.0
+
+
+def test_the_occupancy_change_marks_a_part_at_its_canonical_pose_where_dx_cannot():
+    from nerfpipe.guided.weightmaps import variant_mask
+    data = _box_scene()
+
+    def deformation(x, t):       # canonical = the early pose: dx = 0 before t = 0.6, the box's jump back after
+        _, moving, c = _two_boxes(float(t[0]))
+        return torch.where(moving(x)[:, None], torch.tensor([0.3 - c, 0.0, 0.0]), 0.0)
+
+    def density(x, t):
+        static, moving, _ = _two_boxes(float(t[0]))
+        return (static(x) | moving(x)).float() * 50.0
+    truth = _truth_of(data, lambda t: _two_boxes(t)[1])
+    dx = delta_map(deformation, data, 64, torch.device("cpu"), density=density).reshape(len(data), -1)
+    by_dx, _ = variant_mask(dx, data.times, _variant("render"), "otsu", 0.0)
+    change, opacity = _occupancy_maps(data, density)
+    by_change, _ = variant_mask(change, data.times, _variant("occupancy_above_floor"), "otsu", 0.0, opacity=opacity)
+    early = data.times < 0.6
+    assert truth[early].any() and not by_dx[early].any()      # |dx| = 0 where the part is at its canonical pose
+    assert mask_scores(by_change, truth)["iou"] == 1.0
+
+
+def test_a_static_scene_gives_no_occupancy_mask():
+    from nerfpipe.guided.weightmaps import variant_mask
+    data = _box_scene(times=(0.0, 0.5, 1.0))
+    static_box = _box(0.0)
+    change, opacity = _occupancy_maps(data, lambda x, t: static_box(x).float() * 50.0)
+    assert (opacity > 0.5).any()
+    for name in OCCUPANCY_VARIANTS:
+        mask, _ = variant_mask(change, data.times, _variant(name), "otsu", 0.0, opacity=opacity)
+        assert not mask.any(), name
+
+
+def test_hits_only_ignores_the_background_and_the_floor_a_drifting_frame():
+    from nerfpipe.guided.weightmaps import variant_mask
+    times = np.array([0.2, 0.5, 0.8])
+    opacity = np.zeros((3, 10))
+    opacity[:, :8] = 1.0                         # rays 0-7 meet the object, 8-9 the empty background
+    values = np.zeros((3, 10))
+    values[:, :8] = 1.0                          # the object's static surface ...
+    values[:, :2] = 1.5                          # ... and its moving part
+    over_all, _ = variant_mask(values, times, _variant("occupancy"), "otsu", 0.0)
+    on_hits, _ = variant_mask(values, times, _variant("occupancy_on_hits"), "otsu", 0.0, opacity=opacity)
+    assert over_all[:, :8].all()                 # over all rays Otsu splits the background from the object
+    assert on_hits[:, :2].all() and not on_hits[:, 2:].any()
+    drift = values.copy()
+    drift[1, :8] += 2.0                          # at t = 0.5 the whole object drifts a little
+    on_hits, _ = variant_mask(drift, times, _variant("occupancy_on_hits"), "otsu", 0.0, opacity=opacity)
+    floored, _ = variant_mask(drift, times, _variant("occupancy_above_floor"), "otsu", 0.0, opacity=opacity)
+    assert on_hits[1, :8].all()                  # the drifting frame is marked whole
+    assert floored[:, :2].all() and not floored[:, 2:].any()
+    with pytest.raises(ValueError, match=r"needs the rays' opacity of shape \(3, 10\), got None"):
+        variant_mask(values, times, _variant("occupancy_on_hits"), "otsu", 0.0)
 
 
 def test_the_threshold_after_t0_cannot_split_frame_0_from_the_rest():

@@ -52,13 +52,19 @@ class ThresholdConfig:
 @dataclass(frozen=True)
 class MaskVariant:
     """A moving-region mask: the map it thresholds (``sum``: the report's plain sum of |dx| along the ray;
-    ``render``: |dx| weighted by the render weights; ``colour``: the colour variance over time; ``colour_deviation``:
-    the training colour's distance from the renders' median over time), whether the
-    threshold is chosen over the frames after t = 0 only (frame 0's mask is then empty: nothing has moved yet), and
-    whether each frame's map is first divided by its own maximum."""
+    ``render``: |dx| weighted by the render weights; ``occupancy``: how much the occupancy at the visible surface
+    changes over time, render-weighted; ``colour``: the colour variance over time; ``colour_deviation``: the training colour's
+    distance from the renders' median over time), whether the threshold is chosen over the frames after t = 0 only
+    (frame 0's mask is then empty: nothing has moved yet), whether each frame's map is first divided by its own
+    maximum, whether only the rays that hit matter count (the map divided by the ray's opacity, the threshold over
+    those rays: the empty background cannot be the lower class), and whether each frame's median over those rays
+    is first subtracted (the frame's static surface sets the floor: a deformation that drifts the whole scene a
+    little at some time raises that frame's floor, not its mask)."""
     source: str
     after_t0: bool = False
     per_frame: bool = False
+    hits_only: bool = False
+    frame_floor: bool = False
     summary: str = ""
 
 
@@ -70,6 +76,13 @@ MASK_VARIANTS: dict[str, MaskVariant] = {
                                    summary="render-weighted |dx|, the threshold over the frames after t = 0"),
     "render_per_frame": MaskVariant("render", after_t0=True, per_frame=True,
                                     summary="render-weighted |dx| over each frame's maximum, frames after t = 0"),
+    "occupancy": MaskVariant("occupancy", summary="render-weighted change of the occupancy over time (mean "
+                             "|alpha(x, s) - alpha(x, t)| over occupancy_times times s), one threshold over all rays"),
+    "occupancy_on_hits": MaskVariant("occupancy", hits_only=True, summary="the change of the occupancy over time at "
+                                     "the surface, over the rays that hit matter"),
+    "occupancy_above_floor": MaskVariant("occupancy", hits_only=True, frame_floor=True,
+                                         summary="the change of the occupancy over time at the surface above its "
+                                         "frame's median, over the rays that hit matter"),
     "colour": MaskVariant("colour", summary="the colour variance over time of the model's renders along each ray"),
     "colour_deviation": MaskVariant("colour_deviation", summary="the distance of each training pixel from the median "
                                     "of the model's renders of its ray over time"),
@@ -80,13 +93,15 @@ MASK_VARIANTS: dict[str, MaskVariant] = {
 class DeltaMapConfig:
     """Sec. 6: the moving-region mask the delta sampler draws from, ``mask`` (a key of :data:`MASK_VARIANTS`), and
     the ``variants`` scored beside it against the true motion. The |dx| maps come from the pretrained D-NeRF
-    ``model``'s deformation at ``n_samples`` equally spaced points of each training ray; the colour variance from
+    ``model``'s deformation at ``n_samples`` equally spaced points of each training ray (the occupancy change
+    compares its occupancy there with that at ``occupancy_times`` times evenly spaced over [0, 1]); the colour variance from
     ``colour_model``'s renders at ``colour_times`` times evenly spaced over [0, 1]."""
     model: str = "dnerf"
     mask: str = spec("render_after_t0", choices=tuple(MASK_VARIANTS))
     variants: tuple[str, ...] = spec(tuple(MASK_VARIANTS), choices=tuple(MASK_VARIANTS))
     n_samples: int = spec(64, lo=1, hi=4096)
     colour_model: str = "tnerf"
+    occupancy_times: int = spec(6, lo=2, hi=256)
     colour_times: int = spec(8, lo=2, hi=256)
     threshold: ThresholdConfig = spec(default_factory=ThresholdConfig)
     precision: Precision = "auto"

@@ -7,12 +7,18 @@
   of the D-NeRF deformation dx at the frame's time; a threshold on it gives the moving-region mask. The deformation
   is unconstrained in empty space, so the plain sum can be large on every ray; weighting each point by its
   volume-rendering weight at that time instead gives the expected |dx| where the ray meets matter.
+- Occupancy change (beyond the report): |dx| is small wherever the part's pose is close to the canonical one (a
+  canonical frame in mid-motion leaves the part unmarked mid-sequence). Whether the matter a ray meets at its frame's
+  time is there at other times does not depend on the canonical pose: mean_s |alpha(x, s) - alpha(x, t)| over times
+  s spanning [0, 1], render-weighted at t, is zero on a static surface and large where the part is elsewhere at
+  other times (alpha = 1 - exp(-sigma spacing); for a D-NeRF sigma(x, s) is its canonical density at x + dx(x, s)).
 - Colour variance (beyond the report): the variance over times of a pretrained model's colour along each training
   ray: where something moves through a ray its colour changes (any dynamic model, T-NeRF too).
 - Mask variants (:data:`MASK_VARIANTS`): which map, and which threshold rule turns it into the mask: over every
   frame (the report), or over the frames after t = 0 only (D-NeRF's dx is 0 at t = 0 by construction, so a
   threshold over all frames can split frame 0 from the rest), optionally with each frame's map divided by its own
-  maximum.
+  maximum; optionally only over the rays that hit matter (opacity above :data:`HIT_OPACITY`), each frame's median
+  over them first subtracted (the frame's static surface sets the floor).
 
 Arrays are per training pixel in the RayBank's frame-major order (frame, row, column), flattened.
 """
@@ -30,21 +36,55 @@ from nerfpipe.nerf.cameras import frame_rays
 from nerfpipe.nerf.render import compute_weights, ray_aabb
 
 THRESHOLD_METHODS = ("otsu", "quantile", "absolute")
+HIT_OPACITY = 0.5       # a ray "hits matter" where more than half its light comes from the scene, not the background
 
 
-def variant_mask(values: np.ndarray, times: np.ndarray, variant: MaskVariant, method: str,
-                 value: float) -> tuple[np.ndarray, float]:
-    """The mask (N, P) bool of a per-frame map ``values`` (N, P) and the threshold used, by the variant's rule."""
+def variant_mask(values: np.ndarray, times: np.ndarray, variant: MaskVariant, method: str, value: float,
+                 opacity: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """The mask (N, P) bool of a per-frame map ``values`` (N, P) and the threshold used, by the variant's rule.
+
+    ``opacity`` (N, P), each ray's accumulated render weight, is needed by a ``hits_only`` variant: its map is
+    divided by it (the expected value where the ray meets matter) and only the rays above :data:`HIT_OPACITY`
+    are thresholded and can be marked."""
     values = np.asarray(values, dtype=np.float64)
+    usable = np.ones(values.shape, dtype=bool)
+    if variant.after_t0:
+        usable[np.asarray(times) <= 0] = False
+    if variant.hits_only:
+        if opacity is None or np.shape(opacity) != values.shape:
+            raise ValueError(f"a hits-only mask needs the rays' opacity of shape {values.shape}, got "
+                             f"{None if opacity is None else np.shape(opacity)}")
+        opacity = np.asarray(opacity, dtype=np.float64)
+        hits = opacity > HIT_OPACITY
+        values = np.divide(values, opacity, out=np.zeros_like(values), where=hits)
+        usable &= hits
     if variant.per_frame:
         peak = values.max(axis=1, keepdims=True)
         values = np.divide(values, peak, out=np.zeros_like(values), where=peak > 0)
-    pool = values[np.asarray(times) > 0] if variant.after_t0 else values
-    level = threshold_value(pool.reshape(-1) if pool.size else values.reshape(-1), method, value)
-    mask = values > level
-    if variant.after_t0:
-        mask[np.asarray(times) <= 0] = False
-    return mask, level
+    if variant.frame_floor:
+        floor = np.array([np.median(v[u]) if u.any() else 0.0 for v, u in zip(values, usable)])
+        values = np.maximum(values - floor[:, None], 0.0)      # below the floor is static too: one class
+    pool = values[usable]
+    level = threshold_value(pool if pool.size else values.reshape(-1), method, value)
+    return (values > level) & usable, level
+
+
+def occupancy_change(density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], times: np.ndarray,
+                     spacing: float) -> Callable[[torch.Tensor, torch.Tensor], torch.Tensor]:
+    """The point value ``(x (M, 3), t (M, 1)) -> (M,)`` for :func:`ray_map`: the mean over ``times`` s of
+    |alpha(x, s) - alpha(x, t)|, alpha = 1 - exp(-density(x, .) spacing) (each point's opacity over ``spacing``)."""
+    if len(times) < 2:
+        raise ValueError(f"the occupancy change needs at least 2 times, got {len(times)}")
+    if not spacing > 0:
+        raise ValueError(f"the occupancy change needs a spacing > 0, got {spacing}")
+
+    def alpha(x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        return 1.0 - torch.exp(-density(x, t).float() * spacing)
+
+    def change(x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        now = alpha(x, t)
+        return sum((alpha(x, torch.full_like(t, float(s))) - now).abs() for s in times) / len(times)
+    return change
 
 
 def block_mean(values: np.ndarray, patch: int) -> np.ndarray:
@@ -85,18 +125,36 @@ def mse_weights(renders: np.ndarray, targets: np.ndarray, patch: int, exponent: 
     return flat, stats
 
 
-@torch.no_grad()
 def delta_map(deformation: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], data: SceneData, n_samples: int,
               device: torch.device, *, bound: float | None = None, chunk: int = 4096,
               density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor] | None = None) -> np.ndarray:
-    """(N*H*W,) sum over ``n_samples`` equally spaced points of each training ray of ``|dx|_1`` at its frame's time.
+    """(N*H*W,) sum over ``n_samples`` equally spaced points of each training ray of ``|dx|_1`` at its frame's time,
+    ``deformation(x (M, 3), t (M, 1)) -> dx (M, 3)``; render-weighted with ``density`` (:func:`ray_map`)."""
+    return ray_map(lambda x, t: deformation(x, t).float().abs().sum(dim=-1), data, n_samples, device, bound=bound,
+                   chunk=chunk, density=density)
 
-    ``deformation(x (M, 3), t (M, 1)) -> dx (M, 3)``. The points are the midpoints of ``n_samples`` equal bins of
-    [near, far], or of the ray's chord through the box [-bound, bound]^3 when ``bound`` is given (the scene box of
-    an occupancy-grid model; a ray that misses the box sums to 0). With ``density(x, t) -> sigma (M,)`` each point
-    counts with its volume-rendering weight along the ray (equal bins, finite last bin)."""
+
+def opacity_map(density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], data: SceneData, n_samples: int,
+                device: torch.device, *, bound: float | None = None, chunk: int = 4096) -> np.ndarray:
+    """(N*H*W,) each training ray's accumulated render weight at its frame's time, over the points of
+    :func:`ray_map` (1 where it meets opaque matter, 0 where it sees the background)."""
+    return ray_map(lambda x, t: torch.ones(x.shape[0], device=x.device), data, n_samples, device, bound=bound,
+                   chunk=chunk, density=density)
+
+
+@torch.no_grad()
+def ray_map(point_value: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], data: SceneData, n_samples: int,
+            device: torch.device, *, bound: float | None = None, chunk: int = 4096,
+            density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor] | None = None) -> np.ndarray:
+    """(N*H*W,) sum over ``n_samples`` equally spaced points of each training ray of ``point_value(x (M, 3),
+    t (M, 1)) -> (M,)`` at its frame's time.
+
+    The points are the midpoints of ``n_samples`` equal bins of [near, far], or of the ray's chord through the box
+    [-bound, bound]^3 when ``bound`` is given (the scene box of an occupancy-grid model; a ray that misses the box
+    sums to 0). With ``density(x, t) -> sigma (M,)`` each point counts with its volume-rendering weight along the
+    ray (equal bins, finite last bin): the expected value where the ray meets matter, times its opacity."""
     if data.times is None:
-        raise ValueError(f"{data.root}: the delta map needs a dynamic scene with per-frame time")
+        raise ValueError(f"{data.root}: a ray map needs a dynamic scene with per-frame time")
     if n_samples < 1:
         raise ValueError(f"n_samples must be >= 1, got {n_samples}")
     rays_o, rays_d = frame_rays(data.poses, data.H, data.W, data.focal, device)
@@ -118,8 +176,7 @@ def delta_map(deformation: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
             t = lo[:, None] + (hi - lo)[:, None] * frac                            # (R, S) midpoints
             x = oc[:, None, :] + t[..., None] * dc[:, None, :]
             times = torch.full((x.shape[0] * n_samples, 1), float(data.times[f]), device=device)
-            dx = deformation(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples, 3)
-            per_point = dx.abs().sum(dim=-1)                                     # (R, S)
+            per_point = point_value(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples)     # (R, S)
             if density is not None:
                 sigma = density(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples)
                 per_point = per_point * compute_weights(sigma, t, dc, deltas=((hi - lo) / n_samples)[:, None])

@@ -19,7 +19,16 @@ from nerfpipe.core.params import ConfigError
 from nerfpipe.core.runtime import autocast, pick_device, resolve_precision
 from nerfpipe.data.from_config import load_split
 from nerfpipe.data.models import load_model
-from nerfpipe.guided.weightmaps import colour_maps, delta_map, mask_scores, mse_weights, variant_mask
+from nerfpipe.guided.weightmaps import (
+    colour_maps,
+    delta_map,
+    mask_scores,
+    mse_weights,
+    occupancy_change,
+    opacity_map,
+    ray_map,
+    variant_mask,
+)
 from nerfpipe.nerf.model import render_views
 from nerfpipe.pipeline import paths
 from nerfpipe.pipeline.paths import RunLayout
@@ -57,13 +66,14 @@ def mse_map(seed: int, cfg: MapRun) -> dict:
     return info
 
 
-MAP_LABELS = {"sum": "sum |dx|_1", "render": "render-weighted |dx|_1", "colour": "colour variance over time",
+MAP_LABELS = {"sum": "sum |dx|_1", "render": "render-weighted |dx|_1",
+              "occupancy": "occupancy change over time", "colour": "colour variance over time",
               "colour_deviation": "|training colour - median render|"}
 
 
 def _source_map(source: str, seed: int, cfg: DeltaMapConfig, train, device) -> np.ndarray | dict[str, np.ndarray]:
     """The per-pixel map a mask variant thresholds (:data:`nerfpipe.config.finetune.MASK_VARIANTS`); both colour
-    maps at once for either colour source."""
+    maps at once for either colour source; the occupancy change with the rays' opacity (``opacity``)."""
     if source in ("colour", "colour_deviation"):
         model, _ = load_model(RunLayout.of("pretrain", cfg.colour_model, seed).out, device)
         model.train(False)
@@ -79,21 +89,23 @@ def _source_map(source: str, seed: int, cfg: DeltaMapConfig, train, device) -> n
         raise ConfigError(f"weightmaps.delta.model: {cfg.model!r} is a {model.cfg.field!r} field, which has no "
                           f"deformation; name a pretrained dnerf model")
     bound = model.cfg.scene_bound if model.cfg.point_sampler == "occupancy" else None
-    density = model.coarse.density if source == "render" else None
+    density = model.coarse.density if source in ("render", "occupancy") else None
+    where = dict(bound=bound, chunk=cfg.chunk)
     with autocast(device, cfg.precision):
-        return delta_map(model.coarse.deformation, train, cfg.n_samples, device, bound=bound, chunk=cfg.chunk,
-                         density=density)
+        if source != "occupancy":
+            return delta_map(model.coarse.deformation, train, cfg.n_samples, device, density=density, **where)
+        # each point's opacity over one bin of a ray along an axis of the sampled box ([near, far] without one)
+        spacing = (2 * bound if bound is not None else train.far - train.near) / cfg.n_samples
+        change = occupancy_change(density, np.linspace(0.0, 1.0, cfg.occupancy_times), spacing)
+        return {"occupancy": ray_map(change, train, cfg.n_samples, device, density=density, **where),
+                "opacity": opacity_map(density, train, cfg.n_samples, device, **where)}
 
 
-def delta_mask(seed: int, cfg: MapRun) -> dict:
-    """Sec. 6: the moving-region masks of every scored variant (the report's: the sum of |dx|_1 of the pretrained
-    D-NeRF's deformation over equally spaced points of each ray, one threshold; and what makes it work), each scored
-    against the ground-truth motion masks where the scene has them; the sampler's (``weightmaps.delta.mask``) is
-    ``mask.npy``, its map ``delta.npy`` (``metrics/weightmaps/delta-<seed>.json`` holds every variant's scores)."""
+def score_masks(seed: int, m: DeltaMapConfig, train) -> tuple[dict[str, np.ndarray], dict[str, tuple]]:
+    """Every variant of ``m.variants`` from the pretrained models of ``seed`` on the training frames ``train``: the
+    source maps (N, H*W) by name, and per variant its mask (N, H*W) with its scores (threshold, mask fraction,
+    seconds and, where the scene has ground-truth motion, IoU, precision and recall)."""
     device = pick_device()
-    m = cfg.map
-    m = dataclasses.replace(m, precision=resolve_precision(m.precision, device))
-    train = load_split(cfg.data, paths.scene_dir("dynamic"), "train", dynamic=True)
     n, size = len(train), train.H * train.W
     maps, seconds = {}, {}
     for source in dict.fromkeys(MASK_VARIANTS[v].source for v in m.variants):
@@ -108,12 +120,25 @@ def delta_mask(seed: int, cfg: MapRun) -> dict:
     for name in m.variants:
         variant = MASK_VARIANTS[name]
         t0 = time.perf_counter()
-        mask, level = variant_mask(maps[variant.source], train.times, variant, m.threshold.method, m.threshold.value)
+        mask, level = variant_mask(maps[variant.source], train.times, variant, m.threshold.method, m.threshold.value,
+                                   opacity=maps.get("opacity"))
         scores = {"threshold": level, "mask_fraction": float(mask.mean()),
                   "seconds": seconds[variant.source] + time.perf_counter() - t0}
         if train.masks is not None:
             scores.update({k: v for k, v in mask_scores(mask, train.masks).items() if k != "mask_fraction"})
         variants[name] = (mask, scores)
+    return maps, variants
+
+
+def delta_mask(seed: int, cfg: MapRun) -> dict:
+    """Sec. 6: the moving-region masks of every scored variant (the report's: the sum of |dx|_1 of the pretrained
+    D-NeRF's deformation over equally spaced points of each ray, one threshold; and what makes it work), each scored
+    against the ground-truth motion masks where the scene has them; the sampler's (``weightmaps.delta.mask``) is
+    ``mask.npy``, its map ``delta.npy`` (``metrics/weightmaps/delta-<seed>.json`` holds every variant's scores)."""
+    m = dataclasses.replace(cfg.map, precision=resolve_precision(cfg.map.precision, pick_device()))
+    train = load_split(cfg.data, paths.scene_dir("dynamic"), "train", dynamic=True)
+    n = len(train)
+    maps, variants = score_masks(seed, m, train)
     mask, chosen = variants[m.mask]
     out = paths.weightmap_dir("delta", seed)
     out.mkdir(parents=True, exist_ok=True)
