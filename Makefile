@@ -9,7 +9,7 @@ STAMP := $(VENV)/.nerfpipe-installed
 export DVC_NO_ANALYTICS := 1
 export PYTHONUNBUFFERED := 1
 
-.PHONY: setup repro test check bench sweep report-scale clean-venv
+.PHONY: setup repro test check verify bench sweep report-scale clean-venv
 NAME ?= delta_mix
 JOBS ?= 1
 
@@ -36,6 +36,12 @@ test: setup
 # the committed results (metrics, tables, figures, report) and deps (code, params) match dvc.lock
 check: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m tests.dvc_checks --lock
+
+# rerun a cheap subset (STAGES, default: nerfpipe.pipeline.verify.DEFAULT_STAGES) in a throw-away copy and say
+# whether its metrics equal the committed ones or fall within the committed seeds' spread
+STAGES ?=
+verify: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m nerfpipe.pipeline.verify $(STAGES)
 
 bench: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m bench.run_all
