@@ -47,7 +47,9 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
     for stage in ("eval_static", "eval_pretrain"):
         p[stage].update(TINY_EVAL)
     p["weightmaps"]["mse"].update(patch=4, chunk=1024)
-    p["weightmaps"]["delta"].update(n_samples=8, chunk=1024, precision="fp32")
+    # the tiny models are too faint for the default mask's "rays that hit matter" (opacity > 0.5): it would be empty
+    # and `finetune.delta.mix` would change nothing; the report's sum of |dx| marks the frames after t = 0
+    p["weightmaps"]["delta"].update(n_samples=8, chunk=1024, precision="fp32", mask="report")
     p["finetune"]["seeds"] = seeds
     p["finetune"]["eval_at"] = [1.5, 2.0]                     # steps 9 and 12 after 6 of pretraining
     p["finetune"]["train"].update(batch_rays=64, precision="fp32", log_every=1, checkpoint_every=2, chunk=1024,

@@ -20,6 +20,7 @@ from nerfpipe.core.runtime import autocast, pick_device, resolve_precision
 from nerfpipe.data.from_config import load_split
 from nerfpipe.data.models import load_model
 from nerfpipe.guided.weightmaps import (
+    HIT_OPACITY,
     colour_maps,
     delta_map,
     mask_scores,
@@ -140,6 +141,11 @@ def delta_mask(seed: int, cfg: MapRun) -> dict:
     n = len(train)
     maps, variants = score_masks(seed, m, train)
     mask, chosen = variants[m.mask]
+    if not mask.any():
+        hits = "" if "opacity" not in maps else (f"; {100 * float((maps['opacity'] > HIT_OPACITY).mean()):.1f} % of "
+                                                 f"the rays hit matter (opacity > {HIT_OPACITY})")
+        print(f"weightmap_delta (seed {seed}): weightmaps.delta.mask {m.mask!r} marks no pixel{hits}; the delta "
+              f"sampler will draw uniformly (its metrics say so: sampler_fallback)")
     out = paths.weightmap_dir("delta", seed)
     out.mkdir(parents=True, exist_ok=True)
     delta = maps[MASK_VARIANTS[m.mask].source].reshape(-1)
