@@ -195,10 +195,9 @@ def _truth_of(data, region) -> np.ndarray:
 
 
 def _occupancy_maps(data, density):
-    from nerfpipe.guided.weightmaps import occupancy_change, opacity_map, ray_map
-    change = occupancy_change(density, np.linspace(0.0, 1.0, 6), spacing=4.0 / 64)
-    return (ray_map(change, data, 64, torch.device("cpu"), density=density).reshape(len(data), -1),
-            opacity_map(density, data, 64, torch.device("cpu")).reshape(len(data), -1))
+    from nerfpipe.guided.weightmaps import occupancy_maps
+    maps = occupancy_maps(density, data, 64, torch.device("cpu"), times=np.linspace(0.0, 1.0, 6), spacing=4.0 / 64)
+    return maps["occupancy"].reshape(len(data), -1), maps["opacity"].reshape(len(data), -1)
 
 
 def test_the_occupancy_change_by_hand():
@@ -215,10 +214,9 @@ def test_the_occupancy_change_by_hand():
 
 
 def test_the_opacity_map_is_one_through_matter_and_zero_past_it():
-    from nerfpipe.guided.weightmaps import opacity_map
     data = _box_scene(times=(0.0,))
     box = _box(0.0)
-    opacity = opacity_map(lambda x, t: box(x).float() * 50.0, data, 64, torch.device("cpu")).reshape(1, -1)
+    _, opacity = _occupancy_maps(data, lambda x, t: box(x).float() * 50.0)
     truth = _truth(data)
     # the rays crossing the box's 0.6 of matter keep exp(-50 * 0.6) of the light: opacity 1 to 1e-13
     assert np.allclose(opacity[truth], 1.0) and np.all(opacity[~truth] == 0.0)

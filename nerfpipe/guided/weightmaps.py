@@ -134,12 +134,16 @@ def delta_map(deformation: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
                    chunk=chunk, density=density)
 
 
-def opacity_map(density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], data: SceneData, n_samples: int,
-                device: torch.device, *, bound: float | None = None, chunk: int = 4096) -> np.ndarray:
-    """(N*H*W,) each training ray's accumulated render weight at its frame's time, over the points of
-    :func:`ray_map` (1 where it meets opaque matter, 0 where it sees the background)."""
-    return ray_map(lambda x, t: torch.ones(x.shape[0], device=x.device), data, n_samples, device, bound=bound,
-                   chunk=chunk, density=density)
+def occupancy_maps(density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], data: SceneData, n_samples: int,
+                   device: torch.device, *, times: np.ndarray, spacing: float, bound: float | None = None,
+                   chunk: int = 4096) -> dict[str, np.ndarray]:
+    """Two (N*H*W,) maps from one pass of :func:`ray_map` with ``density``'s render weights: ``occupancy``, the
+    render-weighted :func:`occupancy_change` over ``times``, and ``opacity``, each ray's accumulated render weight
+    (1 where it meets opaque matter, 0 where it sees the background)."""
+    change = occupancy_change(density, times, spacing)
+    both = ray_map(lambda x, t: torch.stack([change(x, t), torch.ones(x.shape[0], device=x.device)], dim=-1),
+                   data, n_samples, device, bound=bound, chunk=chunk, density=density)
+    return {"occupancy": both[:, 0], "opacity": both[:, 1]}
 
 
 @torch.no_grad()
@@ -147,7 +151,7 @@ def ray_map(point_value: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], d
             device: torch.device, *, bound: float | None = None, chunk: int = 4096,
             density: Callable[[torch.Tensor, torch.Tensor], torch.Tensor] | None = None) -> np.ndarray:
     """(N*H*W,) sum over ``n_samples`` equally spaced points of each training ray of ``point_value(x (M, 3),
-    t (M, 1)) -> (M,)`` at its frame's time.
+    t (M, 1)) -> (M,)`` at its frame's time ((N*H*W, K) for a point value (M, K)).
 
     The points are the midpoints of ``n_samples`` equal bins of [near, far], or of the ray's chord through the box
     [-bound, bound]^3 when ``bound`` is given (the scene box of an occupancy-grid model; a ray that misses the box
@@ -176,13 +180,17 @@ def ray_map(point_value: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], d
             t = lo[:, None] + (hi - lo)[:, None] * frac                            # (R, S) midpoints
             x = oc[:, None, :] + t[..., None] * dc[:, None, :]
             times = torch.full((x.shape[0] * n_samples, 1), float(data.times[f]), device=device)
-            per_point = point_value(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples)     # (R, S)
+            value = point_value(x.reshape(-1, 3), times).float()
+            columns = value.ndim == 2
+            per_point = value.reshape(x.shape[0], n_samples, -1)                         # (R, S, K)
             if density is not None:
                 sigma = density(x.reshape(-1, 3), times).float().reshape(x.shape[0], n_samples)
-                per_point = per_point * compute_weights(sigma, t, dc, deltas=((hi - lo) / n_samples)[:, None])
-            total = per_point.sum(dim=-1)
-            out.append(torch.where(hit, total, torch.zeros_like(total)).cpu())
-    return torch.cat(out).numpy().astype(np.float64)
+                weights = compute_weights(sigma, t, dc, deltas=((hi - lo) / n_samples)[:, None])
+                per_point = per_point * weights[..., None]
+            total = per_point.sum(dim=1)                                                 # (R, K)
+            out.append(torch.where(hit[:, None], total, torch.zeros_like(total)).cpu())
+    values = torch.cat(out).numpy().astype(np.float64)
+    return values if columns else values[:, 0]
 
 
 @torch.no_grad()

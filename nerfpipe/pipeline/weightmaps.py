@@ -25,9 +25,7 @@ from nerfpipe.guided.weightmaps import (
     delta_map,
     mask_scores,
     mse_weights,
-    occupancy_change,
-    opacity_map,
-    ray_map,
+    occupancy_maps,
     variant_mask,
 )
 from nerfpipe.nerf.model import render_views
@@ -97,9 +95,8 @@ def _source_map(source: str, seed: int, cfg: DeltaMapConfig, train, device) -> n
             return delta_map(model.coarse.deformation, train, cfg.n_samples, device, density=density, **where)
         # each point's opacity over one bin of a ray along an axis of the sampled box ([near, far] without one)
         spacing = (2 * bound if bound is not None else train.far - train.near) / cfg.n_samples
-        change = occupancy_change(density, np.linspace(0.0, 1.0, cfg.occupancy_times), spacing)
-        return {"occupancy": ray_map(change, train, cfg.n_samples, device, density=density, **where),
-                "opacity": opacity_map(density, train, cfg.n_samples, device, **where)}
+        return occupancy_maps(density, train, cfg.n_samples, device, spacing=spacing,
+                              times=np.linspace(0.0, 1.0, cfg.occupancy_times), **where)
 
 
 def score_masks(seed: int, m: DeltaMapConfig, train) -> tuple[dict[str, np.ndarray], dict[str, tuple]]:
