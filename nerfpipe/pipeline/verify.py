@@ -20,8 +20,15 @@ from pathlib import Path
 
 import numpy as np
 
+from nerfpipe.config.nerf import TRAINING_GROUPS, group_eval
+from nerfpipe.core.files import read_json
+from nerfpipe.core.params import load_params
+from nerfpipe.core.runtime import pick_device
+from nerfpipe.data.from_config import load_split
+from nerfpipe.evaluation.scoring import evaluate_run
 from nerfpipe.evaluation.verdicts import t_quantile
 from nerfpipe.pipeline import paths
+from nerfpipe.pipeline.paths import RunLayout
 from nerfpipe.pipeline.workspace import copy_workspace
 
 # one stage per precision path and field kind: the 2D fit, a static NeRF, a time-aware NeRF (about 5 minutes on
@@ -81,13 +88,6 @@ def score_runs(stages: list[str], root: Path) -> dict[str, dict]:
     """The metrics file (repository path) and its content that the pipeline's evaluation would write for each
     stage's run in the checkout ``root``: a 2D fit's own result, a NeRF run scored on its group's test views with
     its evaluation stage's knobs (as eval_static / eval_pretrain score it)."""
-    from nerfpipe.config.nerf import TRAINING_GROUPS, group_eval
-    from nerfpipe.core.files import read_json
-    from nerfpipe.core.params import load_params
-    from nerfpipe.core.runtime import pick_device
-    from nerfpipe.data.from_config import load_split
-    from nerfpipe.evaluation.scoring import evaluate_run
-    from nerfpipe.pipeline.paths import RunLayout
     here = Path.cwd()
     os.chdir(root)                               # the pipeline's paths are relative to the checkout
     try:
@@ -95,8 +95,8 @@ def score_runs(stages: list[str], root: Path) -> dict[str, dict]:
         for stage in stages:
             kind, member, seed = parse_stage(stage)
             if kind == "ablate2d":
-                out[f"{paths.METRICS}/ablate2d/{member}-{seed}.json"] = read_json(
-                    Path(paths.RUNS) / "ablate2d" / f"{member}-{seed}" / "result.json")
+                layout = RunLayout.of(kind, member, seed)
+                out[str(paths.metrics_file(kind, layout.run))] = read_json(layout.out / "result.json")
                 continue
             group = SCORED[kind]
             cfg, g = group_eval(params, group), TRAINING_GROUPS[group]
@@ -117,12 +117,9 @@ def compare(rerun: dict[str, dict], committed_root: Path) -> list[Check]:
     checks = []
     for rel, new in rerun.items():
         path = Path(rel)
-        member = SEED_SUFFIX.match(path.stem)
-        if member:
-            same_member = [f for f in (committed_root / path.parent).glob(f"{member['member']}-*.json")
-                           if (m := SEED_SUFFIX.match(f.stem)) and m["member"] == member["member"]]
-        else:
-            same_member = [committed_root / path] if (committed_root / path).exists() else []
+        member = SEED_SUFFIX.match(path.stem)["member"]          # every verified run is <member>-<seed>
+        same_member = [f for f in (committed_root / path.parent).glob(f"{member}-*.json")
+                       if (m := SEED_SUFFIX.match(f.stem)) and m["member"] == member]
         seeds = {f.stem: json.loads(f.read_text()) for f in sorted(same_member)}
         same = seeds.get(path.stem, {})
         for key, value in new.items():
