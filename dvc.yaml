@@ -568,12 +568,10 @@ stages:
     params:
       - finetune.start_seed
       - finetune.train
-      - finetune.eval
       - finetune.eval_at
       - pretrain.train.steps
       - data.dynamic.resolution
       - data.dynamic.white_background
-      - data.dynamic.test_split
     deps:
       - stages/finetune.py
       - nerfpipe/__init__.py
@@ -582,9 +580,8 @@ stages:
       - nerfpipe/config/scenes.py
       - nerfpipe/core
       - nerfpipe/data
-      - nerfpipe/evaluation/scoring.py
       - nerfpipe/guided
-      - nerfpipe/image
+      - nerfpipe/image/metrics.py
       - nerfpipe/nerf
       - nerfpipe/pipeline/cli.py
       - nerfpipe/pipeline/finetune.py
@@ -596,9 +593,6 @@ stages:
     outs:
       - runs/finetune/${item.model}-uniform-${item.seed}
       - logs/finetune/${item.model}-uniform-${item.seed}
-    metrics:
-      - metrics/finetune/${item.model}-uniform-${item.seed}.json:
-          cache: false
 
   finetune_mse:
     matrix:
@@ -608,7 +602,6 @@ stages:
     params:
       - finetune.start_seed
       - finetune.train
-      - finetune.eval
       - finetune.eval_at
       - finetune.mse.uniform_fraction
       - finetune.mse.refresh_every
@@ -619,7 +612,6 @@ stages:
       - pretrain.train.steps
       - data.dynamic.resolution
       - data.dynamic.white_background
-      - data.dynamic.test_split
     deps:
       - stages/finetune.py
       - nerfpipe/__init__.py
@@ -628,9 +620,8 @@ stages:
       - nerfpipe/config/scenes.py
       - nerfpipe/core
       - nerfpipe/data
-      - nerfpipe/evaluation/scoring.py
       - nerfpipe/guided
-      - nerfpipe/image
+      - nerfpipe/image/metrics.py
       - nerfpipe/nerf
       - nerfpipe/pipeline/cli.py
       - nerfpipe/pipeline/finetune.py
@@ -643,9 +634,6 @@ stages:
     outs:
       - runs/finetune/${item.model}-mse-${item.seed}
       - logs/finetune/${item.model}-mse-${item.seed}
-    metrics:
-      - metrics/finetune/${item.model}-mse-${item.seed}.json:
-          cache: false
 
   finetune_delta:
     matrix:
@@ -655,14 +643,12 @@ stages:
     params:
       - finetune.start_seed
       - finetune.train
-      - finetune.eval
       - finetune.eval_at
       - finetune.delta.mix
       - finetune.delta.uniform_fraction
       - pretrain.train.steps
       - data.dynamic.resolution
       - data.dynamic.white_background
-      - data.dynamic.test_split
     deps:
       - stages/finetune.py
       - nerfpipe/__init__.py
@@ -671,9 +657,8 @@ stages:
       - nerfpipe/config/scenes.py
       - nerfpipe/core
       - nerfpipe/data
-      - nerfpipe/evaluation/scoring.py
       - nerfpipe/guided
-      - nerfpipe/image
+      - nerfpipe/image/metrics.py
       - nerfpipe/nerf
       - nerfpipe/pipeline/cli.py
       - nerfpipe/pipeline/finetune.py
@@ -686,9 +671,6 @@ stages:
     outs:
       - runs/finetune/${item.model}-delta-${item.seed}
       - logs/finetune/${item.model}-delta-${item.seed}
-    metrics:
-      - metrics/finetune/${item.model}-delta-${item.seed}.json:
-          cache: false
 
   eval_finetune:
     cmd: python -m stages.eval_finetune
@@ -729,11 +711,10 @@ stages:
       - nerfpipe/reporting/style.py
       - nerfpipe/training/logs.py
       - data/scenes/dynamic
-      - metrics/finetune
       - runs/finetune
       - data/params.ok
     metrics:
-      - metrics/finetune_perceptual:
+      - metrics/finetune:
           cache: false
     plots:
       - reports/tables/finetune.csv:
@@ -861,7 +842,6 @@ stages:
       - metrics/static
       - metrics/pretrain
       - metrics/finetune
-      - metrics/finetune_perceptual
       - metrics/weightmaps
       - metrics/stability
       - metrics/capacity

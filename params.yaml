@@ -184,18 +184,17 @@ finetune:                   # continue each pretrained model with a pixel sample
     checkpoint_every: 100
     chunk: 8192
     grid_update_every: 32
-  eval:
-    precision: auto
-    chunk: 8192
-    max_views: 0            # 0 = every test frame
   uniform: {models: [dnerf, tnerf]}    # the baseline of both comparisons
   mse: {models: [dnerf], uniform_fraction: 0.0, refresh_every: 0}   # Sec. 5 on D-NeRF
   delta: {models: [tnerf], mix: 0.5, uniform_fraction: 0.0}         # Sec. 6 on T-NeRF
 
-eval_finetune:
+eval_finetune:              # scores the model each fine-tuning run kept at every step of finetune.eval_at
+  precision: auto
+  chunk: 8192
+  max_views: 0              # 0 = every test frame
   frame: 0                  # the test frame of the figures
   crop: 48                  # side of the crop around the moving part (px): figures and the *_moving metrics
-  perceptual: [msssim, detail]   # scored here on every evaluation step's saved renders
+  perceptual: [msssim, detail]   # beside PSNR / SSIM, at every evaluation step
 
 stability:                  # where methods fail: short runs with the learning rate (and its final value) scaled
   steps: 100

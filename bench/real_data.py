@@ -50,8 +50,8 @@ def profile(name: str, args) -> tuple[dict, list[str]]:
         return ({**overrides, "pretrain.seeds": seeds,
                  # no model is `auto` here: one capacity candidate per group keeps the sizing stages out of the way
                  "capacity.static.candidates": {"default": {}}, "capacity.dynamic.candidates": {"default": {}}, "finetune.seeds": seeds,
-                 "finetune.eval_at": args.eval_at, "finetune.eval": {"precision": args.precision, "chunk": 8192,
-                                                                     "max_views": args.max_views}},
+                 "finetune.eval_at": args.eval_at,
+                 "eval_finetune": {"precision": args.precision, "chunk": 8192, "max_views": args.max_views}},
                 ["eval_finetune"])
     raise SystemExit(f"unknown profile {name!r}; allowed: lego, dnerf_lego, dnerf_lego_finetune")
 

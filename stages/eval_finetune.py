@@ -1,6 +1,6 @@
-"""Stage eval_finetune: the fine-tuning runs (model x sampler x seed) as reports/tables/finetune.csv (mean and std
-over seeds at every evaluation step, and each guided sampler's paired difference to uniform), the perceptual
-metrics of every evaluation step's saved renders (metrics/finetune_perceptual/), and figures under
+"""Stage eval_finetune: scores the model each fine-tuning run (model x sampler x seed) kept at every evaluation step
+on the test frames (metrics/finetune/<run>.json), the table reports/tables/finetune.csv (mean and std over seeds at
+every evaluation step, and each guided sampler's paired difference to uniform), and figures under
 reports/figures/finetune/: curves with the spread, and one test frame and a crop around its moving part."""
 from __future__ import annotations
 

@@ -1,20 +1,12 @@
 """Stage finetune_<sampler>@<model>-<seed>: continue the pretrained <model> of seed finetune.start_seed with the
-<sampler> pixel sampler (uniform, or the report's mse / delta) and this run's own <seed>, scoring the test frames at
-finetune.eval_at x pretrain.train.steps; writes runs/finetune/<model>-<sampler>-<seed>/ and
-metrics/finetune/<model>-<sampler>-<seed>.json."""
+<sampler> pixel sampler (uniform, or the report's mse / delta) and this run's own <seed>, keeping the model at
+finetune.eval_at x pretrain.train.steps; writes runs/finetune/<model>-<sampler>-<seed>/ (eval_finetune scores it)."""
 from __future__ import annotations
 
 import argparse
 
-from nerfpipe.config.finetune import (
-    FinetuneEvalConfig,
-    FinetuneTrainConfig,
-    MSEMapConfig,
-    eval_steps,
-    load_start_seed,
-    sampler_knobs,
-)
-from nerfpipe.config.scenes import EVAL_LOAD_KEYS, SceneLoadConfig
+from nerfpipe.config.finetune import FinetuneTrainConfig, MSEMapConfig, eval_steps, load_start_seed, sampler_knobs
+from nerfpipe.config.scenes import TRAIN_LOAD_KEYS, SceneLoadConfig
 from nerfpipe.core.params import load_list, load_section, section
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
 from nerfpipe.pipeline.cli import stage_main
@@ -36,9 +28,8 @@ def configure(params, args) -> FinetuneRun:
     if hasattr(knobs, "refresh_every"):     # a sampler that can rebuild its MSE map reads the map's knobs
         mse_map = load_section(MSEMapConfig, "weightmaps.mse", params, keys=("patch", "exponent", "precision", "chunk"))
     steps = eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
-    return FinetuneRun(args.sampler, knobs, load_section(FinetuneTrainConfig, "finetune.train", params),
-                       load_section(FinetuneEvalConfig, "finetune.eval", params), steps,
-                       load_section(SceneLoadConfig, "data.dynamic", params, keys=EVAL_LOAD_KEYS), mse_map,
+    return FinetuneRun(args.sampler, knobs, load_section(FinetuneTrainConfig, "finetune.train", params), steps,
+                       load_section(SceneLoadConfig, "data.dynamic", params, keys=TRAIN_LOAD_KEYS), mse_map,
                        load_start_seed(params))
 
 

@@ -54,8 +54,7 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
     p["finetune"]["eval_at"] = [1.5, 2.0]                     # steps 9 and 12 after 6 of pretraining
     p["finetune"]["train"].update(batch_rays=64, precision="fp32", log_every=1, checkpoint_every=2, chunk=1024,
                                   grid_update_every=2)
-    p["finetune"]["eval"].update(precision="fp32", chunk=1024)
-    p["eval_finetune"]["crop"] = 8
+    p["eval_finetune"].update(precision="fp32", chunk=1024, crop=8)
     p["eval_finetune"]["perceptual"] = ["detail"]            # MS-SSIM / VIF need >= 44 / 41 px; tiny frames are 16
     for stage in ("eval_static", "eval_pretrain"):
         p[stage]["perceptual"], p[stage]["crop"] = ["detail"], 8

@@ -17,6 +17,7 @@ import imageio.v3 as iio
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from nerfpipe.evaluation.reference import TABLE1
 from tests.pipeline_utils import copy_run, dvc, edit_params, git_commit, ran_stages, stale_stages
@@ -65,6 +66,18 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
         img = iio.imread(repo / "reports/figures" / fig)
         assert img.ndim == 3 and min(img.shape[:2]) > 150 and img[..., :3].std() > 5, fig
 
+    # an evaluation edit retrains no fine-tuning run: the stages keep their models at every evaluation step
+    split = yaml.safe_load((repo / "params.yaml").read_text())["data"]["dynamic"]["test_split"]
+    edit_params(repo, lambda p: p["data"]["dynamic"].update(test_split="val" if split == "test" else "test"))
+    stale = stale_stages(repo, "eval_finetune")
+    assert "eval_finetune" in stale and not [s for s in stale if s.startswith("finetune_")], stale
+    edit_params(repo, lambda p: p["data"]["dynamic"].update(test_split=split))
+    edit_params(repo, lambda p: p["eval_finetune"].update(max_views=1))
+    assert stale_stages(repo, "eval_finetune") == {"eval_finetune"}
+    assert ran_stages(dvc(repo, "repro", "eval_finetune").stdout) == ["eval_finetune"]
+    one = json.loads((repo / "metrics/finetune/dnerf-mse-0.json").read_text())
+    assert one["views"] == 1 and set(one["steps"]) == {"9", "12"}
+
     git_commit(repo, "two seeds")
     edit_params(repo, lambda p: p["weightmaps"]["mse"].update(exponent=1.0))
     mse_stages = {"weightmap_mse", "finetune_mse@dnerf-0", "finetune_mse@dnerf-1"}
@@ -73,8 +86,8 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
     assert set(ran_stages(rerun.stdout)) == mse_stages | {"eval_finetune"}
     diff = json.loads(dvc(repo, "metrics", "diff", "--json").stdout)
     changed = {path for path, values in diff.items() if values}
-    assert changed == {f"metrics/{kind}/dnerf-mse-{seed}.json" for kind in ("finetune", "finetune_perceptual")
-                       for seed in (0, 1)}, changed
+    assert changed == {f"metrics/finetune/dnerf-mse-{seed}.json" for seed in (0, 1)}, changed
+
 
     edit_params(repo, lambda p: p["finetune"]["delta"].update(mix=0.8))
     assert stale_stages(repo, "eval_finetune") == {"finetune_delta@tnerf-0", "finetune_delta@tnerf-1"}
@@ -127,26 +140,30 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
 @pytest.mark.parametrize("run", ["dnerf-mse-0", "tnerf-delta-0"])
 def test_a_finetuning_metrics_file_is_its_saved_models_scores(tiny_run, run):
     """What `dvc metrics diff` compares for the samplers (metrics/finetune/) re-scored from the run's saved model:
-    the last evaluation step's scores are those of runs/finetune/<run>/model.pt on the test frames."""
+    the last evaluation step's scores are those of runs/finetune/<run>/model.pt on the test frames, and the model
+    the run kept at that step is the same model."""
     import torch
 
-    from nerfpipe.config.finetune import FinetuneEvalConfig
+    from nerfpipe.config.finetune import EvalFinetuneConfig
     from nerfpipe.config.scenes import SceneLoadConfig
     from nerfpipe.core.params import load_params, load_section
     from nerfpipe.data.from_config import load_split
-    from nerfpipe.data.models import load_model
+    from nerfpipe.data.models import load_model, snapshot_file
     from nerfpipe.evaluation.scoring import view_metrics
     from nerfpipe.nerf.model import render_views
 
     repo = tiny_run.repo
     params = load_params(repo / "params.yaml")
     data = load_section(SceneLoadConfig, "data.dynamic", params, keys=("resolution", "white_background", "test_split"))
-    ev = load_section(FinetuneEvalConfig, "finetune.eval", params)
+    ev = load_section(EvalFinetuneConfig, "eval_finetune", params)
     test = load_split(data, repo / "data/scenes/dynamic", "test", dynamic=True)
     record = json.loads((repo / "metrics/finetune" / f"{run}.json").read_text())
     last = max(record["steps"], key=int)
     model, info = load_model(repo / "runs/finetune" / run, torch.device("cpu"))
     assert info["step"] == int(last) == record["step"]
+    kept, kept_info = load_model(snapshot_file(repo / "runs/finetune" / run, int(last)), torch.device("cpu"))
+    assert kept_info["step"] == info["step"]
+    assert all(torch.equal(a, b) for a, b in zip(model.state_dict().values(), kept.state_dict().values()))
     shown = list(range(len(test) if ev.max_views == 0 else min(ev.max_views, len(test))))
     views = render_views(model, test, torch.device("cpu"), precision=ev.precision, chunk=ev.chunk, indices=shown)
     again = view_metrics(views["rgb"], test.images[shown], None if test.masks is None else test.masks[shown])

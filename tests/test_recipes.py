@@ -15,7 +15,7 @@ from torch import nn
 from nerfpipe.config.nerf import EvalConfig, FieldConfig
 from nerfpipe.config.pipeline import check_all
 from nerfpipe.core.params import ConfigError, build
-from nerfpipe.data.models import load_model
+from nerfpipe.data.models import FINETUNE_FILE, load_model, snapshot_file
 from nerfpipe.evaluation import verdicts
 from nerfpipe.image import metrics
 from nerfpipe.nerf import fields, pixel_samplers
@@ -109,7 +109,6 @@ def test_a_pixel_sampler_is_a_class_and_a_registry_entry(tmp_path, monkeypatch, 
     params["stability"]["dynamic"] = []
     params["weightmaps"]["mse"]["model"] = params["weightmaps"]["delta"]["model"] = "tnerf"
     params["finetune"]["train"].update(batch_rays=32, precision="fp32", chunk=1024)
-    params["finetune"]["eval"].update(precision="fp32", chunk=1024)
     for sampler in ("uniform", "mse", "delta"):
         params["finetune"][sampler]["models"] = []
     params["finetune"]["even_frames"] = {"models": ["tnerf"]}
@@ -127,8 +126,11 @@ def test_a_pixel_sampler_is_a_class_and_a_registry_entry(tmp_path, monkeypatch, 
     monkeypatch.setattr(EveryOtherFrame, "_draw", lambda self: drawn.append(real_draw(self)) or drawn[-1])
     stage_main(finetune.parser, finetune.configure, finetune.run,
                ["--sampler", "even_frames", "--model", "tnerf", "--seed", "0", "--params", str(path)])
-    record = yaml.safe_load(paths.metrics_file("finetune", "tnerf-even_frames-0").read_text())
-    assert record["sampler"] == "even_frames" and record["step"] == 9 and np.isfinite(record["psnr"])
+    run_dir = paths.RUNS / "finetune" / "tnerf-even_frames-0"
+    record = yaml.safe_load((run_dir / FINETUNE_FILE).read_text())
+    assert record["sampler"] == "even_frames" and record["step"] == 9 and list(record["steps"]) == ["9"]
+    model, info = load_model(snapshot_file(run_dir, 9), torch.device("cpu"))
+    assert info["step"] == 9 and model.all_finite()
     pixels_per_frame = 24 * 24
     assert len(drawn) == 3 and all(((d // pixels_per_frame) % 2 == 0).all() for d in drawn)
 

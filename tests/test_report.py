@@ -72,11 +72,6 @@ def test_claims_of_the_samplers_get_paired_verdicts(tmp_path):
             _metric(inp, "finetune", f"{model}-{sampler}-{seed}", model=model, sampler=sampler, seed=seed, psnr=p,
                     ssim=0.8 + (0.01 if sampler == "delta" else 0) + 0.001 * seed, psnr_moving=10.0,
                     train_seconds=5.0, sampler_fallback=None)
-            _metric(inp, "finetune_perceptual", f"{model}-{sampler}-{seed}", model=model, sampler=sampler, seed=seed)
-    # a run removed from params.yaml leaves its metrics file behind (DVC keeps outputs of removed stages);
-    # eval_finetune wrote no entry for it, so it must not count
-    _metric(inp, "finetune", "dnerf-mse-7", model="dnerf", sampler="mse", seed=7, psnr=5.0, ssim=0.1,
-            psnr_moving=1.0, train_seconds=5.0, sampler_fallback=None)
     text = build_report(inp, {}, ReportConfig(moving_floor_db=5.0))
     assert "- the MSE sampler's PSNR is lower than uniform's: **holds** (-0.55 dB" in text
     assert "- the delta sampler gives higher PSNR (the report: +0.2 dB): **holds** (+0.28 dB" in text

@@ -127,14 +127,6 @@ class FinetuneTrainConfig:
     grid_update_every: int = spec(16, lo=1)
 
 
-@dataclass(frozen=True)
-class FinetuneEvalConfig:
-    """The evaluations at ``finetune.eval_at``: all test frames (or the first ``max_views``)."""
-    precision: Precision = "auto"
-    chunk: int = spec(8192, lo=64, hi=1 << 22)
-    max_views: int = spec(0, lo=0)
-
-
 def sampler_knobs(sampler: str) -> tuple[str, ...]:
     """The keys of ``finetune.<sampler>`` beside ``models``: its registry entry's knobs."""
     return tuple(f.name for f in dataclasses.fields(SAMPLERS[sampler].knobs))
@@ -163,9 +155,13 @@ def eval_steps(eval_at: tuple[float, ...], pretrain_steps: int, key_path: str = 
 
 @dataclass(frozen=True)
 class EvalFinetuneConfig:
-    """``eval_finetune``: the perceptual metrics scored on the saved renders of every evaluation step (so dropping
-    one reruns only this stage), the test frame of the figures, and the side of the square around the moving part
-    (figures and ``*_moving`` metrics; centred on the frame where the scene has no motion masks)."""
+    """``eval_finetune``: how the model each fine-tuning run kept at every evaluation step is scored (precision,
+    chunk, all test frames or the first ``max_views``; the perceptual metrics beside PSNR / SSIM), the test frame of
+    the figures, and the side of the square around the moving part (figures and ``*_moving`` metrics; centred on the
+    frame where the scene has no motion masks). None of it retrains a fine-tuning run."""
+    precision: Precision = "auto"
+    chunk: int = spec(8192, lo=64, hi=1 << 22)
+    max_views: int = spec(0, lo=0)
     frame: int = spec(0, lo=0)
     crop: int = spec(48, lo=8, hi=4096)
     perceptual: tuple[str, ...] = spec((), choices=perceptual_names)

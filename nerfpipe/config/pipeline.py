@@ -13,7 +13,6 @@ from nerfpipe.config.finetune import (
     MASK_VARIANTS,
     DeltaMapConfig,
     EvalFinetuneConfig,
-    FinetuneEvalConfig,
     FinetuneTrainConfig,
     MSEMapConfig,
     eval_steps,
@@ -69,7 +68,7 @@ def check_all(params: Mapping) -> list[str]:
     _only(params, "train_static", ("seeds", "train", "defaults", "variants"))
     _only(params, "pretrain", ("seeds", "train", "defaults", "models"))
     _only(params, "weightmaps", ("mse", "delta"))
-    _only(params, "finetune", ("seeds", "start_seed", "eval_at", "train", "eval", *SAMPLERS))
+    _only(params, "finetune", ("seeds", "start_seed", "eval_at", "train", *SAMPLERS))
     for sampler in SAMPLERS:
         _only(params, f"finetune.{sampler}", ("models", *sampler_knobs(sampler)))
     _only(params, "stability", ("steps", "seed", "stall_db", "lr_scales", "static", "dynamic"))
@@ -103,7 +102,6 @@ def check_all(params: Mapping) -> list[str]:
     load_start_seed(params)
     eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
     load_section(FinetuneTrainConfig, "finetune.train", params)
-    load_section(FinetuneEvalConfig, "finetune.eval", params)
     for sampler in SAMPLERS:
         load_list(f"finetune.{sampler}.models", params, str, allow_empty=True)
         load_section(SAMPLERS[sampler].knobs, f"finetune.{sampler}", params, keys=sampler_knobs(sampler))

@@ -1,6 +1,6 @@
 """A trained NeRF model as one file (``model.pt``: its field config, step, weights, grid and optimiser state), the
-run summary beside it and (fine-tuning) the saved test renders; read by fine-tuning and evaluation, written by the
-trainer."""
+run summary beside it and (fine-tuning) the model at every evaluation step; read by fine-tuning and evaluation,
+written by the trainer."""
 from __future__ import annotations
 
 from dataclasses import asdict
@@ -14,8 +14,13 @@ from nerfpipe.nerf.model import NeRFModel, SpeedOptions, build_model
 
 MODEL_FILE = "model.pt"
 SUMMARY_FILE = "summary.json"     # the training run's cost and state (timings: kept out of model.pt)
-VIEWS_FILE = "views.npz"          # a fine-tuning run's test renders at every evaluation step (uint8), for the figures
+FINETUNE_FILE = "finetune.json"   # a fine-tuning run's sampler, costs and clocks at each snapshot, for its evaluation
+SNAPSHOTS_DIR = "snapshots"       # a fine-tuning run's model at each evaluation step (weights and grid, no optimiser)
 
+
+def snapshot_file(run_dir: str | Path, step: int) -> Path:
+    """Where a fine-tuning run keeps its model of ``step``: a model file :func:`load_model` reads."""
+    return Path(run_dir) / SNAPSHOTS_DIR / f"step_{step}.pt"
 
 
 def config_to_dict(cfg: FieldConfig) -> dict:
@@ -30,8 +35,15 @@ def save_model(model: NeRFModel, path: str | Path, *, step: int, optimizer: dict
     """The trained model (and its optimiser state, for fine-tuning) as one file; written atomically."""
     if not model.all_finite():
         raise FloatingPointError(f"non-finite weights at step {step}; not writing them to {path}")
-    atomic_torch_save({"field_config": config_to_dict(model.cfg), "step": step, "model": model.state_dict(),
-                       "optimizer": optimizer}, path)
+    save_weights(model.cfg, model.state_dict(), path, step=step, optimizer=optimizer)
+
+
+def save_weights(cfg: FieldConfig, weights: dict, path: str | Path, *, step: int, optimizer: dict | None = None
+                 ) -> None:
+    """A model file from a field config and a state dict (a snapshot taken during training); written atomically."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    atomic_torch_save({"field_config": config_to_dict(cfg), "step": step, "model": weights, "optimizer": optimizer},
+                      path)
 
 
 def load_model(run: str | Path, device: torch.device, speed: SpeedOptions = SpeedOptions()

@@ -53,20 +53,30 @@ def view_metrics(renders: np.ndarray, gt: np.ndarray, masks: np.ndarray | None =
     return out
 
 
-def evaluate_run(run_dir: str | Path, test: SceneData, device: torch.device, *, precision: str, chunk: int,
-                 max_views: int = 0, perceptual: tuple[str, ...] = (), crop: int = 48
-                 ) -> tuple[dict, dict[str, np.ndarray]]:
-    """Render the test views of a trained run; its metrics (see :func:`view_metrics`) and cost."""
-    model, _ = load_model(run_dir, device)
+def score_model(model, test: SceneData, device: torch.device, *, precision: str, chunk: int, max_views: int = 0,
+                perceptual: tuple[str, ...] = (), crop: int = 48) -> tuple[dict, dict[str, np.ndarray]]:
+    """Render the first ``max_views`` test views (0: all) of a loaded model: their metrics (see
+    :func:`view_metrics`, with ``render_seconds_per_view``) and the renders."""
     idx = list(range(len(test) if max_views == 0 else min(max_views, len(test))))
     t0 = time.perf_counter()
     views = render_views(model, test, device, precision=precision, chunk=chunk, indices=idx)
     render_seconds = time.perf_counter() - t0
     result = view_metrics(views["rgb"], test.images[idx], None if test.masks is None else test.masks[idx],
                           perceptual, crop)
+    result["render_seconds_per_view"] = render_seconds / len(idx)
+    return result, views
+
+
+def evaluate_run(run_dir: str | Path, test: SceneData, device: torch.device, *, precision: str, chunk: int,
+                 max_views: int = 0, perceptual: tuple[str, ...] = (), crop: int = 48
+                 ) -> tuple[dict, dict[str, np.ndarray]]:
+    """Render the test views of a trained run; its metrics (see :func:`view_metrics`) and cost."""
+    model, _ = load_model(run_dir, device)
+    result, views = score_model(model, test, device, precision=precision, chunk=chunk, max_views=max_views,
+                                perceptual=perceptual, crop=crop)
     summary = read_json(Path(run_dir) / SUMMARY_FILE)
     result.update(field=model.cfg.field, point_sampler=model.cfg.point_sampler, params=model.parameter_count(),
-                  render_seconds_per_view=render_seconds / len(idx), seed=summary["seed"],
-                  train_peak_rss_mb=summary.get("peak_rss_mb", math.nan), eval_peak_rss_mb=peak_rss_mb(),
+                  seed=summary["seed"], train_peak_rss_mb=summary.get("peak_rss_mb", math.nan),
+                  eval_peak_rss_mb=peak_rss_mb(),
                   **{k: summary.get(k, math.nan) for k in SUMMARY_KEYS if summary.get(k) != ""})
     return result, views

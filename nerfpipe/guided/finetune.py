@@ -1,62 +1,62 @@
-"""Guided fine-tuning (report Secs. 5-6): continue a pretrained dynamic model with a pixel sampler, and evaluate it
-on the test frames at later steps.
+"""Guided fine-tuning (report Secs. 5-6): continue a pretrained dynamic model with a pixel sampler and keep its
+model at later steps, for ``eval_finetune`` to score.
 
 Every run of a comparison starts from the same pretrained model file (weights, optimiser state, occupancy grid and
-step), trains with the same rays per step and learning-rate schedule, and is evaluated at the same steps on the
-same frames; only the pixel sampler differs. The evaluations are hooks of the trainer, so a killed run resumes
-with the evaluations it had already made.
+step), trains with the same rays per step and learning-rate schedule and keeps its model at the same steps; only the
+pixel sampler differs. Training never reads the test frames, so an evaluation edit retrains nothing. The snapshots
+are a hook of the trainer, so a killed run resumes with the snapshots it had already taken.
 """
 from __future__ import annotations
 
-import math
+import copy
 from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 import torch
 
-from nerfpipe.config.finetune import FinetuneEvalConfig, FinetuneTrainConfig, MSEMapConfig
+from nerfpipe.config.finetune import FinetuneTrainConfig, MSEMapConfig
 from nerfpipe.config.nerf import NeRFTrainConfig
 from nerfpipe.data.loader import SceneData
-from nerfpipe.data.models import VIEWS_FILE, load_model
-from nerfpipe.evaluation.scoring import view_metrics
+from nerfpipe.data.models import load_model, save_weights, snapshot_file
 from nerfpipe.guided.weightmaps import mse_weights
-from nerfpipe.image.io import to_uint8
 from nerfpipe.nerf.model import render_views
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
 from nerfpipe.training.trainer import StepContext, TrainSummary, train_nerf
 
-SCORE_KEYS = ("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static")
+
+def _cpu_copy(state):
+    """A state dict (tensors and the extra states nested in it) copied to the CPU: later steps must not change it."""
+    if isinstance(state, torch.Tensor):
+        return state.detach().to("cpu", copy=True)
+    if isinstance(state, dict):
+        return type(state)((k, _cpu_copy(v)) for k, v in state.items())
+    return copy.deepcopy(state)
 
 
-class EvalHook:
-    """Scores the test frames at the given steps (not training time); keeps each step's renders."""
+class SnapshotHook:
+    """Keeps the model's weights (and occupancy grid) and the clocks at the given steps (not training time)."""
     counts_as_training = False
 
-    def __init__(self, steps: tuple[int, ...], test: SceneData, cfg: FinetuneEvalConfig, device: torch.device):
-        self.steps, self.test, self.cfg, self.device = set(steps), test, cfg, device
-        self.results: dict[int, dict] = {}
-        self.renders: dict[int, np.ndarray] = {}
-        n = len(test) if cfg.max_views == 0 else min(cfg.max_views, len(test))
-        self.indices = list(range(n))
+    def __init__(self, steps: tuple[int, ...]):
+        self.steps = set(steps)
+        self.weights: dict[int, dict] = {}
+        self.clocks: dict[int, dict] = {}
 
     def due(self, step: int) -> bool:
         return step in self.steps
 
     def __call__(self, ctx: StepContext) -> None:
-        views = render_views(ctx.model, self.test, self.device, precision=self.cfg.precision, chunk=self.cfg.chunk,
-                             indices=self.indices)
-        masks = None if self.test.masks is None else self.test.masks[self.indices]
-        res = view_metrics(views["rgb"], self.test.images[self.indices], masks)
-        res.update(train_seconds=ctx.train_seconds, sampler_seconds=ctx.sampler_seconds)
-        self.results[ctx.step] = res
-        self.renders[ctx.step] = to_uint8(views["rgb"])
+        if not ctx.model.all_finite():
+            raise FloatingPointError(f"non-finite weights at step {ctx.step}; no snapshot of them")
+        self.weights[ctx.step] = _cpu_copy(ctx.model.state_dict())
+        self.clocks[ctx.step] = {"train_seconds": ctx.train_seconds, "sampler_seconds": ctx.sampler_seconds}
 
     def state(self) -> dict:
-        return {"results": self.results, "renders": self.renders}
+        return {"weights": self.weights, "clocks": self.clocks}
 
     def restore(self, state: dict) -> None:
-        self.results, self.renders = dict(state["results"]), dict(state["renders"])
+        self.weights, self.clocks = dict(state["weights"]), dict(state["clocks"])
 
 
 class MSERefreshHook:
@@ -82,17 +82,17 @@ class MSERefreshHook:
         pass
 
 
-def finetune_run(pretrained: str | Path, sampler: str, train_cfg: FinetuneTrainConfig, eval_cfg: FinetuneEvalConfig,
-                 steps: tuple[int, ...], train: SceneData, val: SceneData, test: SceneData, out_dir: str | Path, *,
-                 seed: int, device: torch.device, knobs=None, maps: Mapping[str, np.ndarray] | None = None,
-                 mse_map: MSEMapConfig | None = None, log_dir: str | Path | None = None,
-                 resume_dir: str | Path | None = None, code_version: str | None = None,
-                 lr_param: str = "finetune.train.lr", progress: bool = True) -> tuple[TrainSummary, dict[int, dict]]:
+def finetune_run(pretrained: str | Path, sampler: str, train_cfg: FinetuneTrainConfig, steps: tuple[int, ...],
+                 train: SceneData, val: SceneData, out_dir: str | Path, *, seed: int, device: torch.device,
+                 knobs=None, maps: Mapping[str, np.ndarray] | None = None, mse_map: MSEMapConfig | None = None,
+                 log_dir: str | Path | None = None, resume_dir: str | Path | None = None,
+                 code_version: str | None = None, lr_param: str = "finetune.train.lr", progress: bool = True
+                 ) -> tuple[TrainSummary, dict[int, dict]]:
     """Fine-tune the model in ``pretrained`` from its step to ``steps[-1]`` with pixel sampler ``sampler`` (a key of
-    :data:`SAMPLERS`; ``knobs`` its knobs, default theirs; ``maps`` the arrays of its weight map), scoring ``test``
-    at every step of ``steps``; writes ``out_dir/views.npz`` (the renders of every evaluation). An MSE sampler with
-    ``refresh_every`` > 0 rebuilds its map from the current model with ``mse_map``'s patch and exponent. Returns the
-    training summary and ``{step: metrics}``."""
+    :data:`SAMPLERS`; ``knobs`` its knobs, default theirs; ``maps`` the arrays of its weight map), keeping the model
+    of every step of ``steps`` as ``out_dir/snapshots/step_<k>.pt``. An MSE sampler with ``refresh_every`` > 0
+    rebuilds its map from the current model with ``mse_map``'s patch and exponent. Returns the training summary and
+    ``{step: {"train_seconds", "sampler_seconds"}}`` (the clocks at each snapshot)."""
     kind = SAMPLERS[sampler]
     knobs = kind.knobs() if knobs is None else knobs
     start, _ = load_model(pretrained, device)
@@ -102,8 +102,8 @@ def finetune_run(pretrained: str | Path, sampler: str, train_cfg: FinetuneTrainC
                                checkpoint_every=train_cfg.checkpoint_every, chunk=train_cfg.chunk,
                                one_time_per_batch=False, grid_update_every=train_cfg.grid_update_every,
                                stop_collapsed_after=0)
-    evaluator = EvalHook(steps, test, eval_cfg, device)
-    hooks: list = [evaluator]
+    snapshots = SnapshotHook(steps)
+    hooks: list = [snapshots]
     refresh_every = getattr(knobs, "refresh_every", 0)
     if refresh_every > 0:
         if mse_map is None:
@@ -113,21 +113,17 @@ def finetune_run(pretrained: str | Path, sampler: str, train_cfg: FinetuneTrainC
         start.cfg, nerf_cfg, train, val, out_dir, seed=seed, device=device, log_dir=log_dir, resume_dir=resume_dir,
         init_from=pretrained, hooks=tuple(hooks), code_version=code_version, lr_param=lr_param, progress=progress,
         pixel_sampler=lambda bank, gen: kind.build(bank, train_cfg.batch_rays, gen, knobs, maps or {}))
-    np.savez_compressed(Path(out_dir) / VIEWS_FILE, **{f"step_{k}": v for k, v in sorted(evaluator.renders.items())})
-    return summary, dict(sorted(evaluator.results.items()))
+    for step, weights in sorted(snapshots.weights.items()):
+        save_weights(start.cfg, weights, snapshot_file(out_dir, step), step=step)
+    return summary, dict(sorted(snapshots.clocks.items()))
 
 
-def run_metrics(model: str, kind: str, seed: int, summary: TrainSummary, results: dict[int, dict],
-                map_seconds: float) -> dict:
-    """The metrics file of a fine-tuning run: the last evaluation's scores at the top level (so `dvc metrics show`
-    reads as a table) and every evaluation under ``steps``."""
-    last = results[max(results)]
-    keys = [k for k in last if k in SCORE_KEYS or (isinstance(last[k], float) and k not in
-                                                   ("psnr_min_view", "train_seconds", "sampler_seconds"))]
-    return {"model": model, "sampler": kind, "seed": seed, "start_step": summary.start_step, "step": max(results),
-            **{k: last[k] for k in keys}, "train_seconds": summary.train_seconds,
-            "sampler_seconds": summary.sampler_seconds, "map_seconds": map_seconds,
-            "sampler_fallback": summary.pixel_sampler.get("fallback"), "precision": summary.precision,
-            "peak_rss_mb": summary.peak_rss_mb,
-            "steps": {str(step): {k: r.get(k, math.nan) for k in (*keys, "train_seconds", "sampler_seconds")}
-                      for step, r in results.items()}}
+def run_record(model: str, kind: str, seed: int, start_seed: int, summary: TrainSummary, clocks: dict[int, dict],
+               map_seconds: float) -> dict:
+    """What a fine-tuning run tells its evaluation (``runs/finetune/<run>/finetune.json``): the run, its costs and
+    the clocks at every snapshot step."""
+    return {"model": model, "sampler": kind, "seed": seed, "start_seed": start_seed, "start_step": summary.start_step,
+            "step": max(clocks), "train_seconds": summary.train_seconds, "sampler_seconds": summary.sampler_seconds,
+            "map_seconds": map_seconds, "sampler_fallback": summary.pixel_sampler.get("fallback"),
+            "precision": summary.precision, "peak_rss_mb": summary.peak_rss_mb,
+            "steps": {str(step): c for step, c in clocks.items()}}

@@ -13,10 +13,11 @@ from nerfpipe.config.scenes import SceneLoadConfig
 from nerfpipe.core.files import read_json, write_json
 from nerfpipe.core.runtime import pick_device
 from nerfpipe.data.from_config import load_split
-from nerfpipe.data.models import VIEWS_FILE, load_model
-from nerfpipe.evaluation.scoring import evaluate_run, view_metrics
+from nerfpipe.data.models import FINETUNE_FILE, load_model, snapshot_file
+from nerfpipe.evaluation.scoring import evaluate_run, score_model
 from nerfpipe.evaluation.tables import finetune_table, run_rows, seed_table
 from nerfpipe.image import metrics
+from nerfpipe.image.io import to_uint8
 from nerfpipe.nerf.cameras import circle_poses
 from nerfpipe.nerf.model import render_poses
 from nerfpipe.pipeline import paths
@@ -100,44 +101,58 @@ def evaluate_group(group: str, cfg: GroupEval) -> dict:
 @dataclass(frozen=True)
 class FinetuneEval:
     """What ``eval_finetune`` reads: the fine-tuning runs (model, sampler), seeds and evaluation steps, its own knobs
-    (perceptual metrics, the figures' frame and crop) and the evaluation part of the dynamic data section."""
+    (precision, test frames, perceptual metrics, the figures' frame and crop) and the evaluation part of the dynamic
+    data section."""
     runs: tuple[tuple[str, str], ...]
     seeds: tuple[int, ...]
     steps: tuple[int, ...]
-    figures: EvalFinetuneConfig
+    eval: EvalFinetuneConfig
     data: SceneLoadConfig
 
 
-def perceptual_scores(views, test, names: tuple[str, ...], crop: int) -> dict[str, dict]:
-    """``{step: {metric: mean over test frames}}`` of a run's saved 8-bit renders (an ``.npz`` of ``step_<k>``)."""
-    out = {}
-    for key in views.files:
-        renders = views[key].astype(np.float32) / 255.0
-        n = len(renders)
-        scores = view_metrics(renders, test.images[:n], None if test.masks is None else test.masks[:n], names, crop)
-        out[key.split("_")[1]] = {k: v for k, v in scores.items() if any(k.startswith(p) for p in names)}
-    return out
+# per-view bookkeeping of view_metrics that the fine-tuning table does not average
+NOT_TABULATED = ("psnr_min_view", "worst_view", "views")
+
+
+def score_finetune_run(run_dir, steps: tuple[int, ...], test, device, ev: EvalFinetuneConfig
+                       ) -> tuple[dict, dict[int, np.ndarray]]:
+    """A fine-tuning run's metrics file (the last evaluation step's scores at the top level, so `dvc metrics show`
+    reads as a table, and every step under ``steps``) from the models it kept at ``steps``, and the renders of
+    frame ``ev.frame`` at each step."""
+    run = read_json(run_dir / FINETUNE_FILE)
+    kept = [int(k) for k in run["steps"]]
+    if kept != list(steps):
+        raise ValueError(f"{run_dir}: the run kept its model at steps {kept}, finetune.eval_at asks for {list(steps)}; "
+                         f"rerun its fine-tuning stage (dvc repro)")
+    scores, frames = {}, {}
+    for step in steps:
+        model, info = load_model(snapshot_file(run_dir, step), device)
+        res, views = score_model(model, test, device, precision=ev.precision, chunk=ev.chunk, max_views=ev.max_views,
+                                 perceptual=ev.perceptual, crop=ev.crop)
+        scores[str(step)] = {**{k: v for k, v in res.items() if k not in NOT_TABULATED}, **run["steps"][str(step)]}
+        frames[step] = views["rgb"][min(ev.frame, len(views["rgb"]) - 1)]
+    last = scores[str(steps[-1])]
+    record = {k: v for k, v in run.items() if k != "steps"}
+    record.update({k: v for k, v in last.items() if k not in record}, views=res["views"], steps=scores)
+    return record, frames
 
 
 def evaluate_finetune(cfg: FinetuneEval) -> None:
-    """The fine-tuning runs as ``reports/tables/finetune.csv`` (mean and std over seeds at every evaluation step,
-    and each guided sampler's paired difference to uniform), the perceptual metrics of every evaluation step's saved
-    renders (``metrics/finetune_perceptual/``), and figures under ``reports/figures/finetune/``."""
+    """Every fine-tuning run's kept models scored on the test frames (``metrics/finetune/<run>.json``), the table
+    ``reports/tables/finetune.csv`` (mean and std over seeds at every evaluation step, and each guided sampler's
+    paired difference to uniform) and figures under ``reports/figures/finetune/``."""
     test = load_split(cfg.data, paths.scene_dir("dynamic"), "test", dynamic=True)
-    runs_dir = paths.RUNS / "finetune"
-    records = {}
+    device = pick_device()
+    records, frames = {}, {}
     for m, s in cfg.runs:
         for seed in cfg.seeds:
             run_name = finetune_name(m, s, seed)
-            records[(m, s, seed)] = read_json(paths.metrics_file("finetune", run_name))
-            steps = (perceptual_scores(np.load(runs_dir / run_name / VIEWS_FILE), test, cfg.figures.perceptual,
-                                       cfg.figures.crop) if cfg.figures.perceptual else {})
-            # one file per configured run, even without perceptual metrics: the report reads the fine-tuning runs
-            # from this folder (an output of this stage only), never files that removed members left behind
-            write_json({"model": m, "sampler": s, "seed": seed, **(steps[max(steps, key=int)] if steps else {}),
-                        "steps": steps}, paths.metrics_file("finetune_perceptual", run_name))
-            for step, scores in steps.items():
-                records[(m, s, seed)]["steps"][step].update(scores)
+            record, frames[(m, s, seed)] = score_finetune_run(paths.RUNS / "finetune" / run_name, cfg.steps, test,
+                                                              device, cfg.eval)
+            write_json(record, paths.metrics_file("finetune", run_name))
+            records[(m, s, seed)] = record
+            print(f"finetune/{run_name}: PSNR by step " + ", ".join(f"{k} {v['psnr']:.3f}"
+                                                                   for k, v in record["steps"].items()))
     rows = run_rows(records)
     table = finetune_table(rows)
     out = paths.table_file("finetune")
@@ -145,20 +160,15 @@ def evaluate_finetune(cfg: FinetuneEval) -> None:
     table.to_csv(out, index=False, float_format="%.4f")
     fig_dir = paths.figure_dir("finetune")
     finetune_figures.plot_curves(rows, fig_dir / "curves.png")
-    frame = min(cfg.figures.frame, len(test) - 1)
+    frame = min(cfg.eval.frame, len(test) - 1)
     mask = None if test.masks is None else test.masks[frame]
-    box = metrics.moving_crop(mask, test.H, test.W, cfg.figures.crop)
+    box = metrics.moving_crop(mask, test.H, test.W, cfg.eval.crop)
     seed = cfg.seeds[0]
     for model in dict.fromkeys(m for m, _ in cfg.runs):
-        renders, scores = {}, {}
-        for m, s in cfg.runs:
-            if m != model:
-                continue
-            views = np.load(runs_dir / finetune_name(m, s, seed) / VIEWS_FILE)
-            renders[s] = {int(k.split("_")[1]): views[k][frame] for k in views.files}
-            for step, img in renders[s].items():
-                err = np.mean((img.astype(np.float64) / 255 - test.images[frame]) ** 2)
-                scores[(s, step)] = float(-10 * np.log10(err))
+        renders = {s: frames[(m, s, seed)] for m, s in cfg.runs if m == model}
+        scores = {(s, step): metrics.psnr(img, test.images[frame]) for s, by_step in renders.items()
+                  for step, img in by_step.items()}
+        renders = {s: {step: to_uint8(img) for step, img in by_step.items()} for s, by_step in renders.items()}
         t = f" (t = {float(test.times[frame]):.3f})" if test.times is not None else ""
         finetune_figures.plot_frames(renders, test.images[frame], fig_dir / f"{model}_frames.png",
                                      f"{model}: test frame {frame}{t}, seed {seed}, by pixel sampler and step",

@@ -1,21 +1,22 @@
 """The fine-tuning stages as the pipeline runs them (report Secs. 5-6): run ``<model>-<sampler>-<seed>`` continues
 the pretrained run of that model and ``finetune.start_seed`` with a pixel sampler of the registry and its own seed,
-reading the weight map (of the start seed) its sampler draws from, and writes its model, logs and metrics file.
-Every run of a comparison starts from the same weights, as the report's did; the seeds vary what fine-tuning draws."""
+reading the weight map (of the start seed) its sampler draws from, and writes its model at every evaluation step and
+its logs; ``eval_finetune`` scores them. Every run of a comparison starts from the same weights, as the report's
+did; the seeds vary what fine-tuning draws."""
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 
 import numpy as np
 
-from nerfpipe.config.finetune import FinetuneEvalConfig, FinetuneTrainConfig, MSEMapConfig
+from nerfpipe.config.finetune import FinetuneTrainConfig, MSEMapConfig
 from nerfpipe.config.scenes import SceneLoadConfig
 from nerfpipe.core.files import read_json, write_json
 from nerfpipe.core.provenance import running_code_digest
 from nerfpipe.core.runtime import pick_device
 from nerfpipe.data.from_config import load_split
-from nerfpipe.guided.finetune import finetune_run, run_metrics
+from nerfpipe.data.models import FINETUNE_FILE
+from nerfpipe.guided.finetune import finetune_run, run_record
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
 from nerfpipe.pipeline import paths
 from nerfpipe.pipeline.paths import RunLayout, finetune_name
@@ -26,11 +27,10 @@ DYNAMIC = "dynamic"     # fine-tuning continues the dynamic group's pretrained r
 @dataclass(frozen=True)
 class FinetuneRun:
     """What a fine-tuning stage reads: the sampler and its knobs (its registry entry's dataclass), the shared
-    training and evaluation knobs, the absolute evaluation steps, the scene loading and (MSE refreshes) the map's."""
+    training knobs, the absolute evaluation steps, the training frames' loading and (MSE refreshes) the map's."""
     sampler: str
     knobs: object
     train: FinetuneTrainConfig
-    eval: FinetuneEvalConfig
     steps: tuple[int, ...]
     data: SceneLoadConfig
     mse_map: MSEMapConfig | None
@@ -38,25 +38,24 @@ class FinetuneRun:
 
 
 def finetune_member(model: str, seed: int, cfg: FinetuneRun) -> dict:
-    """Fine-tune the pretrained ``model`` of ``cfg.start_seed`` with ``cfg.sampler`` and ``seed``; returns its metrics
-    record."""
+    """Fine-tune the pretrained ``model`` of ``cfg.start_seed`` with ``cfg.sampler`` and ``seed``; returns what it
+    wrote to ``runs/finetune/<run>/finetune.json``."""
     layout = RunLayout("finetune", finetune_name(model, cfg.sampler, seed))
     scene = paths.scene_dir(DYNAMIC)
     train = load_split(cfg.data, scene, "train", dynamic=True)
     val = load_split(cfg.data, scene, "val", dynamic=True, max_frames=1)
-    test = load_split(cfg.data, scene, "test", dynamic=True)
     kind = SAMPLERS[cfg.sampler]
     maps, map_seconds = {}, 0.0
     if kind.weight_map is not None:
         folder = paths.weightmap_dir(kind.weight_map, cfg.start_seed)
         map_seconds = read_json(folder / "info.json")["map_seconds"]
         maps = {name: np.load(folder / f"{name}.npy") for name in kind.arrays}
-    summary, results = finetune_run(
-        RunLayout.of("pretrain", model, cfg.start_seed).out, cfg.sampler, cfg.train, cfg.eval, cfg.steps, train, val, test,
+    summary, clocks = finetune_run(
+        RunLayout.of("pretrain", model, cfg.start_seed).out, cfg.sampler, cfg.train, cfg.steps, train, val,
         layout.out, seed=seed, device=pick_device(), knobs=cfg.knobs, maps=maps, mse_map=cfg.mse_map,
         log_dir=layout.logs, resume_dir=layout.resume, code_version=running_code_digest())
-    record = {"start_seed": cfg.start_seed, **run_metrics(model, cfg.sampler, seed, summary, results, map_seconds)}
-    write_json(record, paths.metrics_file("finetune", layout.run))
+    record = run_record(model, cfg.sampler, seed, cfg.start_seed, summary, clocks, map_seconds)
+    write_json(record, layout.out / FINETUNE_FILE)
     layout.drop_resume()
-    print(f"finetune {layout.run}: " + json.dumps({s: round(r["psnr"], 3) for s, r in results.items()}))
+    print(f"finetune {layout.run}: {summary.train_seconds:.1f} s, snapshots at steps {list(clocks)}")
     return record

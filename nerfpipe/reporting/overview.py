@@ -17,10 +17,9 @@ GROUP_MARKERS = {"2D fit (Table 1)": "s", "static NeRF": "o", "dynamic pretrain"
 
 
 def finetune_runs(metrics_dir: Path) -> list[Path]:
-    """The metrics files of the configured fine-tuning runs: those ``eval_finetune`` wrote an entry for in
-    ``metrics/finetune_perceptual`` (its own output folder). A run removed from params.yaml leaves its file in
-    ``metrics/finetune`` (DVC does not delete outputs of removed stages); it is not read."""
-    return [metrics_dir / "finetune" / p.name for p in sorted((metrics_dir / "finetune_perceptual").glob("*.json"))]
+    """The metrics files of the configured fine-tuning runs: ``metrics/finetune``, an output of ``eval_finetune``
+    alone (DVC empties it before the stage runs, so a run removed from params.yaml leaves nothing there)."""
+    return sorted((metrics_dir / "finetune").glob("*.json"))
 
 
 def collect_runs(metrics_dir: Path) -> pd.DataFrame:

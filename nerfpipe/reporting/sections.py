@@ -190,11 +190,10 @@ def _dnerf_variant_lines(table: pd.DataFrame, runs: pd.DataFrame, moving_floor_d
 
 
 def _ft_runs(inp: Inputs) -> pd.DataFrame:
-    """One row per fine-tuning run at its last evaluation, with its perceptual metrics."""
+    """One row per fine-tuning run at its last evaluation."""
     rows = []
     for path in overview.finetune_runs(inp.metrics):
         m = read_json(path)
-        m.update({k: v for k, v in read_json(inp.metrics / "finetune_perceptual" / path.name).items() if k != "steps"})
         m["name"] = f"{m['model']}-{m['sampler']}"
         rows.append(m)
     return pd.DataFrame(rows)
