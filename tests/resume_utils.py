@@ -9,6 +9,13 @@ from nerfpipe.training.trainer import STOP_AFTER_STEP_ENV, train_nerf
 CPU = torch.device("cpu")
 
 
+def model_tensors(state) -> list[torch.Tensor]:
+    """Every tensor of a nested model state (networks and occupancy grid), in a fixed order."""
+    if torch.is_tensor(state):
+        return [state]
+    return [t for k in sorted(state) for t in model_tensors(state[k])] if isinstance(state, dict) else []
+
+
 def stopped_then_resumed(run, monkeypatch, stop_after: int):
     """Call ``run()`` with training stopped after the checkpoint of step ``stop_after``, then again: its result."""
     monkeypatch.setenv(STOP_AFTER_STEP_ENV, str(stop_after))

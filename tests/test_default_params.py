@@ -32,7 +32,7 @@ def few_steps(defaults: dict) -> dict:
     """The default params with counts shrunk to seconds; every shape, metric and precision key as committed."""
     p = copy.deepcopy(defaults)
     for key in ("static", "dynamic"):          # frame counts: the renders keep their size and samples per ray
-        p["data"][key].update(n_train=6, n_val=2, n_test=2)
+        p["data"][key].update(n_train=4, n_val=2, n_test=2)
     for stage in ("eval_static", "eval_pretrain"):
         p[stage]["gif_frames"] = 2                # the GIFs keep their size
     p["ablate2d"]["seeds"] = [0]
@@ -44,6 +44,8 @@ def few_steps(defaults: dict) -> dict:
     p["train_static"]["variants"] = {"nerf5d": p["train_static"]["variants"]["nerf5d"]}
     p["stability"]["static"] = ["nerf5d"]
     p["finetune"].update(seeds=[0], eval_at=[1.5, 2.0])
+    delta = p["weightmaps"]["delta"]             # the mask the sampler uses and the report's, not all nine scored
+    delta["variants"] = list(dict.fromkeys(["report", "colour", delta["mask"]]))
     p["stability"]["steps"] = p["capacity"]["steps"] = STEPS
     return p
 

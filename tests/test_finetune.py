@@ -9,23 +9,14 @@ from nerfpipe.data.models import load_model, snapshot_file
 from nerfpipe.guided.finetune import finetune_run
 from nerfpipe.nerf.pixel_samplers import MSEKnobs
 from nerfpipe.training.trainer import train_nerf
-from tests.resume_utils import stopped_then_resumed
+from tests.resume_utils import model_tensors, stopped_then_resumed
 
 CPU = torch.device("cpu")
 
 
-def _tensors(state) -> list[torch.Tensor]:
-    """Every tensor of a nested model state (networks and occupancy grid), in a fixed order."""
-    if torch.is_tensor(state):
-        return [state]
-    if isinstance(state, dict):
-        return [t for k in sorted(state) for t in _tensors(state[k])]
-    return []
-
-
 def _weights(path):
     model, info = load_model(path, CPU)
-    return info["step"], _tensors(model.state_dict())
+    return info["step"], model_tensors(model.state_dict())
 
 
 def test_a_killed_mse_finetuning_run_resumes_to_the_same_weights_and_snapshots(tiny_dynamic_scene, tmp_path,

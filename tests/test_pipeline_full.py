@@ -151,6 +151,7 @@ def test_a_finetuning_metrics_file_is_its_saved_models_scores(tiny_run, run):
     from nerfpipe.data.models import load_model, snapshot_file
     from nerfpipe.evaluation.scoring import view_metrics
     from nerfpipe.nerf.model import render_views
+    from tests.resume_utils import model_tensors
 
     repo = tiny_run.repo
     params = load_params(repo / "params.yaml")
@@ -163,7 +164,7 @@ def test_a_finetuning_metrics_file_is_its_saved_models_scores(tiny_run, run):
     assert info["step"] == int(last) == record["step"]
     kept, kept_info = load_model(snapshot_file(repo / "runs/finetune" / run, int(last)), torch.device("cpu"))
     assert kept_info["step"] == info["step"]
-    assert all(torch.equal(a, b) for a, b in zip(model.state_dict().values(), kept.state_dict().values()))
+    assert all(torch.equal(a, b) for a, b in zip(model_tensors(model.state_dict()), model_tensors(kept.state_dict())))
     shown = list(range(len(test) if ev.max_views == 0 else min(ev.max_views, len(test))))
     views = render_views(model, test, torch.device("cpu"), precision=ev.precision, chunk=ev.chunk, indices=shown)
     again = view_metrics(views["rgb"], test.images[shown], None if test.masks is None else test.masks[shown])

@@ -10,9 +10,9 @@ run-to-run reproducible; README, "Known limitations"). Comparing against a secon
 twice (CI and here, the same numbers): its pretraining had taken the other MKL path, and 540 fine-tuning steps of
 a tiny fp32 model turned that into 0.024 SSIM. Set up this way, the resumed runs matched their uninterrupted
 runs within WEIGHT_TOLERANCE in all four runs of the file here (to the bit in the one whose output was read:
-weight difference 0, same PSNR). The score tolerances stay loose (they catch a restarted learning-rate schedule:
-measured on nerf3d resumed at step 28, 0.80 dB); the weights must match to WEIGHT_TOLERANCE, which a lost
-optimiser state or random stream would break.
+weight difference 0, same PSNR). The PSNR tolerance stays loose (it catches a restarted learning-rate schedule:
+measured on nerf3d resumed at step 28, 0.80 dB); the weights (and a fine-tuning run's models kept at each
+evaluation step) must match to WEIGHT_TOLERANCE, which a lost optimiser state or random stream would break.
 """
 import json
 import os
@@ -26,12 +26,12 @@ import pytest
 import torch
 import yaml
 
+from nerfpipe.data.models import FINETUNE_FILE, snapshot_file
 from tests.pipeline_utils import copy_repo, dvc, edit_params, env_for, ran_stages, tiny_params
 
 pytestmark = pytest.mark.slow
 
-SCORES = ("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static")
-RESUME_TOLERANCE_DB, RESUME_TOLERANCE_SSIM = 0.5, 0.02        # see the module's note
+RESUME_TOLERANCE_DB = 0.5                                     # see the module's note
 WEIGHT_TOLERANCE = 1e-3                                       # largest relative difference of any weight tensor
 
 
@@ -98,14 +98,14 @@ def test_a_sigkilled_training_stage_resumes_to_the_uninterrupted_result(tmp_path
           f"{theirs['final_val_psnr']:.6f} uninterrupted; largest relative weight difference {weight_change:.2e}")
     assert ours["final_val_psnr"] == pytest.approx(theirs["final_val_psnr"], abs=RESUME_TOLERANCE_DB), killed_at
     assert weight_change < WEIGHT_TOLERANCE, killed_at
-    if stage.startswith("finetune"):
-        mine, ref = (json.loads((r / "metrics/finetune/dnerf-mse-0.json").read_text()) for r in (repo, reference))
-        assert set(mine["steps"]) == set(ref["steps"])
+    if stage.startswith("finetune"):    # the models kept at each evaluation step (the one before the kill included)
+        mine, ref = (json.loads((r / run / FINETUNE_FILE).read_text()) for r in (repo, reference))
+        assert list(mine["steps"]) == list(ref["steps"]) == ["180", "600"]
         for step in ref["steps"]:
-            for key in SCORES:
-                tolerance = RESUME_TOLERANCE_DB if key.startswith("psnr") else RESUME_TOLERANCE_SSIM
-                assert mine["steps"][step][key] == pytest.approx(ref["steps"][step][key], abs=tolerance), \
-                    (step, key, killed_at)
+            a, b = (torch.load(snapshot_file(r / run, int(step)), weights_only=False)["model"]["coarse"]
+                    for r in (repo, reference))
+            change = max(float((a[k] - b[k]).norm() / b[k].norm().clamp_min(1e-12)) for k in a)
+            assert change < WEIGHT_TOLERANCE, (step, killed_at)
 
 
 def test_a_bad_param_stops_dvc_repro_before_any_training(tmp_path):

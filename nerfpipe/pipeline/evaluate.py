@@ -110,8 +110,9 @@ class FinetuneEval:
     data: SceneLoadConfig
 
 
-# per-view bookkeeping of view_metrics that the fine-tuning table does not average
-NOT_TABULATED = ("psnr_min_view", "worst_view", "views")
+# per-view bookkeeping of score_model that the fine-tuning table does not average, and the render clock (a timing
+# of this stage: it would show every run as changed in `dvc metrics diff` whenever one run reruns)
+NOT_TABULATED = ("psnr_min_view", "worst_view", "views", "render_seconds_per_view")
 
 
 def score_finetune_run(run_dir, steps: tuple[int, ...], test, device, ev: EvalFinetuneConfig
