@@ -629,7 +629,7 @@ stages:
       - nerfpipe/training
       - data/scenes/dynamic
       - runs/pretrain/${item.model}-${finetune.start_seed}
-      - runs/weightmaps/mse-${finetune.start_seed}
+      - runs/weightmaps/mse-${finetune.start_seed}/weights.npy
       - data/params.ok
     outs:
       - runs/finetune/${item.model}-mse-${item.seed}
@@ -666,7 +666,7 @@ stages:
       - nerfpipe/training
       - data/scenes/dynamic
       - runs/pretrain/${item.model}-${finetune.start_seed}
-      - runs/weightmaps/delta-${finetune.start_seed}
+      - runs/weightmaps/delta-${finetune.start_seed}/mask.npy
       - data/params.ok
     outs:
       - runs/finetune/${item.model}-delta-${item.seed}
@@ -712,6 +712,8 @@ stages:
       - nerfpipe/training/logs.py
       - data/scenes/dynamic
       - runs/finetune
+      - runs/weightmaps/mse-${finetune.start_seed}/info.json
+      - runs/weightmaps/delta-${finetune.start_seed}/info.json
       - data/params.ok
     metrics:
       - metrics/finetune:

@@ -79,6 +79,11 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
     assert one["views"] == 1 and set(one["steps"]) == {"9", "12"}
 
     git_commit(repo, "two seeds")
+    # a weight map rerun that comes out the same (only its info.json timings change) retrains no fine-tuning run:
+    # they read its arrays; eval_finetune reads the timings
+    dvc(repo, "repro", "--force", "--single-item", "weightmap_mse")
+    assert stale_stages(repo, "eval_finetune") == {"eval_finetune"}
+    assert ran_stages(dvc(repo, "repro", "eval_finetune").stdout) == ["eval_finetune"]
     edit_params(repo, lambda p: p["weightmaps"]["mse"].update(exponent=1.0))
     mse_stages = {"weightmap_mse", "finetune_mse@dnerf-0", "finetune_mse@dnerf-1"}
     assert stale_stages(repo, "eval_finetune") == mse_stages      # what reads the knob (the rest follows their outputs)

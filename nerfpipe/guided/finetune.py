@@ -118,12 +118,12 @@ def finetune_run(pretrained: str | Path, sampler: str, train_cfg: FinetuneTrainC
     return summary, dict(sorted(snapshots.clocks.items()))
 
 
-def run_record(model: str, kind: str, seed: int, start_seed: int, summary: TrainSummary, clocks: dict[int, dict],
-               map_seconds: float) -> dict:
+def run_record(model: str, kind: str, seed: int, start_seed: int, summary: TrainSummary, clocks: dict[int, dict]
+               ) -> dict:
     """What a fine-tuning run tells its evaluation (``runs/finetune/<run>/finetune.json``): the run, its costs and
     the clocks at every snapshot step."""
     return {"model": model, "sampler": kind, "seed": seed, "start_seed": start_seed, "start_step": summary.start_step,
             "step": max(clocks), "train_seconds": summary.train_seconds, "sampler_seconds": summary.sampler_seconds,
-            "map_seconds": map_seconds, "sampler_fallback": summary.pixel_sampler.get("fallback"),
+            "sampler_fallback": summary.pixel_sampler.get("fallback"),
             "precision": summary.precision, "peak_rss_mb": summary.peak_rss_mb,
             "steps": {str(step): c for step, c in clocks.items()}}

@@ -20,6 +20,7 @@ from nerfpipe.image import metrics
 from nerfpipe.image.io import to_uint8
 from nerfpipe.nerf.cameras import circle_poses
 from nerfpipe.nerf.model import render_poses
+from nerfpipe.nerf.pixel_samplers import SAMPLERS
 from nerfpipe.pipeline import paths
 from nerfpipe.pipeline.paths import RunLayout, finetune_name
 from nerfpipe.reporting import figures
@@ -121,6 +122,9 @@ def score_finetune_run(run_dir, steps: tuple[int, ...], test, device, ev: EvalFi
     reads as a table, and every step under ``steps``) from the models it kept at ``steps``, and the renders of
     frame ``ev.frame`` at each step."""
     run = read_json(run_dir / FINETUNE_FILE)
+    weight_map = SAMPLERS[run["sampler"]].weight_map
+    run["map_seconds"] = (0.0 if weight_map is None else     # the map's cost is the guided sampler's
+                          read_json(paths.weightmap_dir(weight_map, run["start_seed"]) / "info.json")["map_seconds"])
     kept = [int(k) for k in run["steps"]]
     if kept != list(steps):
         raise ValueError(f"{run_dir}: the run kept its model at steps {kept}, finetune.eval_at asks for {list(steps)}; "

@@ -11,7 +11,7 @@ import numpy as np
 
 from nerfpipe.config.finetune import FinetuneTrainConfig, MSEMapConfig
 from nerfpipe.config.scenes import SceneLoadConfig
-from nerfpipe.core.files import read_json, write_json
+from nerfpipe.core.files import write_json
 from nerfpipe.core.provenance import running_code_digest
 from nerfpipe.core.runtime import pick_device
 from nerfpipe.data.from_config import load_split
@@ -45,16 +45,15 @@ def finetune_member(model: str, seed: int, cfg: FinetuneRun) -> dict:
     train = load_split(cfg.data, scene, "train", dynamic=True)
     val = load_split(cfg.data, scene, "val", dynamic=True, max_frames=1)
     kind = SAMPLERS[cfg.sampler]
-    maps, map_seconds = {}, 0.0
-    if kind.weight_map is not None:
+    maps = {}
+    if kind.weight_map is not None:     # its arrays only: the map's info.json (timings) is eval_finetune's to read
         folder = paths.weightmap_dir(kind.weight_map, cfg.start_seed)
-        map_seconds = read_json(folder / "info.json")["map_seconds"]
         maps = {name: np.load(folder / f"{name}.npy") for name in kind.arrays}
     summary, clocks = finetune_run(
         RunLayout.of("pretrain", model, cfg.start_seed).out, cfg.sampler, cfg.train, cfg.steps, train, val,
         layout.out, seed=seed, device=pick_device(), knobs=cfg.knobs, maps=maps, mse_map=cfg.mse_map,
         log_dir=layout.logs, resume_dir=layout.resume, code_version=running_code_digest())
-    record = run_record(model, cfg.sampler, seed, cfg.start_seed, summary, clocks, map_seconds)
+    record = run_record(model, cfg.sampler, seed, cfg.start_seed, summary, clocks)
     write_json(record, layout.out / FINETUNE_FILE)
     layout.drop_resume()
     print(f"finetune {layout.run}: {summary.train_seconds:.1f} s, snapshots at steps {list(clocks)}")
