@@ -1,8 +1,9 @@
 # nerfpipe parameters: one section per stage (example-get-started style). Each stage in dvc.yaml depends on exactly
 # the keys it reads, so editing a knob reruns just its dependents. Every knob that shapes a result is here: a stage
 # refuses to run on a code default (docs/CONVENTIONS.md). `seeds` lists are expanded by dvc.yaml's `matrix`.
-# Budgets (steps, rays, image size) are sized so that `dvc repro` fits 60 minutes on 2 cores of a CPU without
-# native bf16 (fp32 matmuls); README "Speed levers" gives the larger budgets for AMX CPUs and GPUs.
+# Budgets (steps, rays, image size) are sized for the report's claims to be testable (docs/results/dynamic-defaults.md):
+# `dvc repro` takes about 27 minutes on 2 Zen 5 cores in bf16; a CPU without native bf16 needs about twice an AMX
+# CPU's time (docs/results/cross-cpu.md).
 
 data:
   image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
@@ -123,8 +124,7 @@ eval_static:
 pretrain:
   seeds: [0, 1]             # the T-NeRF / D-NeRF comparison; fine-tuning continues finetune.start_seed
   train:                    # over nerf.train (the report pretrained both "to 50k" steps)
-    steps: 3000             # moving-pixel PSNR: tnerf s0 3k 18.1 / 4k 18.7 dB; dnerf s0 3k 17.5 / 4k 18.2, s1 4k 17.8 /
-                            # 5k 18.1 (docs/results/dynamic-defaults.md); 5000 steps x 3 seeds would double the run
+    steps: 5000             # moving-pixel PSNR >= 18 dB on every seed (3000: 16.5-18.1; docs/results/dynamic-defaults.md)
     eval_every: 500
     checkpoint_every: 500
   defaults: {}              # over nerf.field. The grid is estimated at random times, so it covers the whole motion, and
@@ -171,9 +171,10 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     chunk: 4096
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
-  seeds: [0, 1, 2]          # the runs' own seeds (pixel draws, point jitter): the sampler comparisons' pairs
+  seeds: [0, 1, 2, 3, 4]    # the runs' own seeds (pixel draws, point jitter): the sampler comparisons' pairs (3 seeds:
+                            # 2 of their 9 verdicts differed between CPU kinds, docs/results/cross-cpu.md)
   start_seed: 0             # every run continues the pretrained run of this seed, whose weight maps guide it
-  eval_at: [1.0334, 1.0667, 1.1]  # multiples of pretrain.train.steps (100 / 200 / 300 steps on); the report's:
+  eval_at: [1.02, 1.04, 1.06]  # multiples of pretrain.train.steps (100 / 200 / 300 steps on); the report's:
                                 # [2.0, 2.8, 3.8] (delta: 4.0)
   train:
     batch_rays: 512

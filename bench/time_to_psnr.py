@@ -108,8 +108,12 @@ def yaml_value(raw: str):
     return value
 
 
+MEMBER_SECTIONS = ("train_static.variants", "pretrain.models")   # --set may add a member here (a YAML mapping)
+
+
 def apply_overrides(params: dict, assignments: list[str]) -> dict[str, object]:
-    """Edit ``params`` in place with ``KEY=VALUE`` strings (dotted keys that exist, YAML values); returns the edits."""
+    """Edit ``params`` in place with ``KEY=VALUE`` strings (dotted keys that exist, YAML values; or a new member of a
+    :data:`MEMBER_SECTIONS` section, e.g. ``pretrain.models.kplanes={field: kplanes, ...}``); returns the edits."""
     edits: dict[str, object] = {}
     for text in assignments:
         key, sep, raw = text.partition("=")
@@ -117,7 +121,8 @@ def apply_overrides(params: dict, assignments: list[str]) -> dict[str, object]:
             raise SystemExit(f"--set {text!r}: expected KEY=VALUE, e.g. pretrain.train.lr=1e-3")
         node, parts = params, key.split(".")
         for depth, part in enumerate(parts):
-            if not isinstance(node, dict) or part not in node:
+            new_member = depth == len(parts) - 1 and ".".join(parts[:-1]) in MEMBER_SECTIONS
+            if not isinstance(node, dict) or (part not in node and not new_member):
                 where = ".".join(parts[:depth]) or "params.yaml"
                 known = ", ".join(sorted(node)) if isinstance(node, dict) else "no keys (not a mapping)"
                 raise SystemExit(f"--set {key}: {where} has no key {part!r}; it has {known}")

@@ -117,7 +117,8 @@ def test_config_keys_belong_to_their_field():
     assert isinstance(build_model(cfg, torch.device("cpu")).coarse, TriPlaneField)
     with pytest.raises(ConfigError, match=r"p\.plane_resolutions: missing; field 'planes' needs it"):
         _cfg(plane_resolutions=None)
-    with pytest.raises(ConfigError, match=r"p\.plane_channels: only planes use it; remove it for field 'nerf5d'"):
+    with pytest.raises(ConfigError, match=r"p\.plane_channels: only planes, kplanes and planes_deform use it; "
+                                          r"remove it for field 'nerf5d'"):
         _cfg(field="nerf5d", plane_resolutions=None)
     with pytest.raises(ConfigError, match=r"p\.skips: field 'planes' has no PE\(x\) trunk"):
         _cfg(depth=8, skips=[4])

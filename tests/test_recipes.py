@@ -166,5 +166,6 @@ def test_a_report_section_is_a_function_and_an_entry_of_the_list(tmp_path, monke
 
 
 def test_a_field_knob_no_kind_reads_is_refused():
-    with pytest.raises(ConfigError, match=r"m\.plane_channels: only planes use it; remove it for field 'nerf5d'"):
+    with pytest.raises(ConfigError, match=r"m\.plane_channels: only planes, kplanes and planes_deform use it; "
+                                          r"remove it for field 'nerf5d'"):
         build(FieldConfig, {**PARAMS["nerf"]["field"], "field": "nerf5d", "plane_channels": 4}, "m")

@@ -320,3 +320,48 @@ def test_speed_options_change_the_code_path_not_the_result():
     (frac_a, rgb_a, n_a), (frac_b, rgb_b, n_b) = outs
     assert frac_a == frac_b and torch.equal(n_a, n_b) and n_a.sum() > 0
     assert torch.allclose(rgb_a, rgb_b, atol=1e-6)
+
+
+@pytest.mark.parametrize("kind", ["nerf5d", "planes", "dnerf", "kplanes"])
+def test_early_termination_moves_no_pixel_by_more_than_its_bound_and_skips_hidden_samples(kind):
+    # an opaque field (density bias raised): rays stop within a few samples, so most kept samples are hidden
+    from nerfpipe.nerf.fields import make_field
+    from nerfpipe.nerf.render import OccupancyGrid, render_image
+    from nerfpipe.nerf.render import renderer as renderer_mod
+    torch.manual_seed(0)
+    kw = {"nerf5d": dict(depth=2, width=16, skips=()),
+          "planes": dict(resolutions=(4, 8), channels=4, depth=1, width=16),
+          "dnerf": dict(depth=2, width=16, skips=(), time_freqs=4, deform_depth=2, deform_width=16, deform_skips=()),
+          "kplanes": dict(resolutions=(4, 8), time_resolution=4, channels=4, depth=1, width=16)}[kind]
+    field = make_field(kind, **kw).eval()
+    with torch.no_grad():
+        head = field.canonical.sigma_head if kind == "dnerf" else getattr(field, "sigma_head", None)
+        if head is not None:
+            head.bias.fill_(40.0)
+        else:
+            field.density_net.head.bias[0] = 6.0
+    grid = OccupancyGrid(1.5, 8, 0.01, 0.8, 1.0)          # every cell occupied: all 48 samples in the box are kept
+    o = torch.tensor([0.0, -4.0, 0.0]).expand(6, 7, 3).clone()
+    d = torch.nn.functional.normalize(torch.randn(6, 7, 3, generator=torch.Generator().manual_seed(1)) * 0.2
+                                      + torch.tensor([0.0, 1.0, 0.0]), dim=-1)
+    times = 0.4 if field.uses_time else None
+    common = dict(near=0.5, far=8.0, coarse=field, times=times, n_coarse=48, white_background=True, grid=grid,
+                  chunk=16)
+    calls = []
+    real = renderer_mod._visible_query
+
+    def counting(*args, **kwargs):
+        rgb, sigma, coloured = real(*args, **kwargs)
+        calls.append((sigma.shape[0], coloured))
+        return rgb, sigma, coloured
+
+    renderer_mod._visible_query = counting
+    try:
+        fast = render_image(o, d, early_stop=True, **common)
+    finally:
+        renderer_mod._visible_query = real
+    full = render_image(o, d, early_stop=False, **common)
+    assert torch.equal(fast["acc"], full["acc"]) and torch.equal(fast["depth"], full["depth"])   # density exact
+    assert (fast["rgb"] - full["rgb"]).abs().max() < 48 * renderer_mod.VISIBLE_WEIGHT
+    kept, coloured = sum(c[0] for c in calls), sum(c[1] for c in calls)
+    assert kept > 0 and coloured < 0.5 * kept            # hidden samples got no colour query

@@ -1,4 +1,5 @@
-"""The verdict rule: paired differences over seeds, their 95 % t-interval (n - 1 degrees of freedom) and a floor."""
+"""The verdict rule: paired differences over seeds, their 95 % t-interval (n - 1 degrees of freedom), a floor, and
+three seeds before "no difference" can hold."""
 import math
 
 import pytest
@@ -35,12 +36,21 @@ def test_two_seeds_need_a_difference_far_beyond_twice_the_standard_error():
     assert verdicts.better(steady) == "holds"
 
 
+def test_two_seeds_that_happen_to_agree_cannot_show_no_difference():
+    close_two = verdicts.difference([20.01, 20.02], [20.0, 20.0], "psnr")
+    assert -1.0 < close_two.interval[0] and close_two.interval[1] < 1.0      # inside the +-1 dB margin
+    assert verdicts.no_difference(close_two) == "within noise"
+    close_three = verdicts.difference([20.01, 20.02, 20.015], [20.0, 20.0, 20.0], "psnr")
+    assert verdicts.no_difference(close_three) == "holds"
+
+
 def test_noise_floor_and_spread_decide_within_noise():
     wide = verdicts.difference([20.0, 22.0, 21.0], [20.5, 20.5, 20.5], "psnr")
     assert verdicts.better(wide) == "within noise"
     assert verdicts.no_difference(wide) == "within noise"          # the interval reaches beyond 10 floors (1 dB)
     close = verdicts.difference([20.0, 20.02, 20.01], [20.0, 20.0, 20.0], "psnr")
     assert verdicts.no_difference(close) == "holds"                # the whole interval within +-1 dB
+
     tiny = verdicts.difference([20.05, 20.06, 20.055], [20.0, 20.0, 20.0], "psnr")   # consistent, below 0.1 dB
     assert tiny.mean < verdicts.FLOORS["psnr"] and verdicts.better(tiny) == "within noise"
     reversed_ = verdicts.difference([19.0, 19.1, 19.05], [20.0, 20.05, 20.02], "psnr")

@@ -51,6 +51,14 @@ class FieldConfig:
     # its depth x width is the colour MLP (nerfpipe/fields/planes.py), and it ignores xyz_freqs
     plane_resolutions: tuple[int, ...] | None = spec(None, lo=2, hi=2048)
     plane_channels: int | None = spec(None, lo=1, hi=256)
+    # kplanes / planes_deform: texels along t of the space-time planes (xt, yt, zt; every scale) and the weights of
+    # K-Planes' regularisers: total variation of the space planes, second difference in t of the space-time planes,
+    # and |1 - Q| of the space-time planes (toward "static"); planes_deform: its deformation's space resolutions
+    time_resolution: int | None = spec(None, lo=3, hi=1024)
+    tv_weight: float | None = spec(None, lo=0.0, hi=100.0)
+    time_smooth_weight: float | None = spec(None, lo=0.0, hi=100.0)
+    time_l1_weight: float | None = spec(None, lo=0.0, hi=100.0)
+    deform_plane_resolutions: tuple[int, ...] | None = spec(None, lo=2, hi=2048)
     # multiplies the stage's train.lr and train.lr_final for this member: a field whose parameters are table entries
     # (planes) learns at several times an MLP's rate
     lr_scale: float = spec(1.0, lo=0.0, lo_open=True, hi=1000.0)
@@ -90,7 +98,8 @@ class FieldConfig:
             if needed and value is None:
                 raise ConfigError(f"{path}.{key}: missing; field {self.field!r} needs it")
             if not needed and value is not None:
-                raise ConfigError(f"{path}.{key}: only {' and '.join(fields)} use it; remove it for field "
+                names = " and ".join(fields) if len(fields) < 3 else ", ".join(fields[:-1]) + " and " + fields[-1]
+                raise ConfigError(f"{path}.{key}: only {names} use it; remove it for field "
                                   f"{self.field!r}")
         if self.field == "dnerf":
             _check_skips(self.deform_skips, self.deform_depth, f"{path}.deform_skips")

@@ -34,6 +34,7 @@ from nerfpipe.config.report import ReportConfig
 from nerfpipe.config.scenes import DynamicSceneConfig, StaticSceneConfig
 from nerfpipe.core.params import ConfigError, load_list, load_section, member_names, section
 from nerfpipe.image.metrics import METRICS
+from nerfpipe.nerf.fields import FIELDS
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
 
 SECTIONS = ("data", "ablate2d", "nerf", "train_static", "eval_static", "pretrain", "eval_pretrain", "weightmaps", "finetune",
@@ -93,10 +94,10 @@ def check_all(params: Mapping) -> list[str]:
     load_list("pretrain.seeds", params)
     for kind, cls in (("mse", MSEMapConfig), ("delta", DeltaMapConfig)):
         cfg = load_section(cls, f"weightmaps.{kind}", params)      # the names it gives: _check_member_references
-        if kind == "delta" and members["pretrain"][cfg.model].field != "dnerf":
+        if kind == "delta" and not FIELDS[members["pretrain"][cfg.model].field].deforms:
             raise ConfigError(f"weightmaps.delta.model: {cfg.model!r} is a "
                               f"{members['pretrain'][cfg.model].field!r} field without a deformation; name a "
-                              f"dnerf model")
+                              f"model whose field deforms ({', '.join(k for k, f in FIELDS.items() if f.deforms)})")
 
     load_list("finetune.seeds", params)
     load_start_seed(params)
@@ -181,7 +182,8 @@ def _member_reference_edits(params: Mapping) -> list[tuple[str, str]]:
         missing_one(f"capacity.{group}.member", groups[group], f"a member of {g.stage}.{g.members}", pick=own)
     pretrained = groups["dynamic"]
     what = "a pretrained model (pretrain.models)"
-    deforms = lambda n: (_raw(params, f"pretrain.models.{n}") or {}).get("field") == "dnerf"
+    deforms = lambda n: getattr(FIELDS.get((_raw(params, f"pretrain.models.{n}") or {}).get("field")), "deforms",
+                                False)
     missing_one("weightmaps.mse.model", pretrained, what)
     missing_one("weightmaps.delta.model", pretrained, what, pick=deforms)
     variants = _raw(params, "weightmaps.delta.variants", [])

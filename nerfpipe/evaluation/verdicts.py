@@ -8,9 +8,15 @@ se = (sample std of the differences) / sqrt(n) and the 95 % t-interval m ± t(0.
 - **does not hold** when it lies on the other side by as much;
 - **within noise** otherwise (always with one seed: no interval exists).
 
-A claim of "no difference" holds when the whole interval lies within the metric's equivalence margin (ten floors),
-does not hold when the interval excludes 0 by more than a floor, and is within noise otherwise. The half-width of
-the interval (at least the floor) is the smallest difference the comparison could call at its seed count.
+A claim of "no difference" holds when the whole interval lies within the metric's equivalence margin (ten floors)
+and comes from at least :data:`MIN_EQUIVALENCE_SEEDS` seeds, does not hold when the interval excludes 0 by more
+than a floor, and is within noise otherwise. The half-width of the interval (at least the floor) is the smallest
+difference the comparison could call at its seed count.
+
+Why three seeds for "no difference": equivalence is shown by a narrow interval, and with two seeds (1 degree of
+freedom) the interval's width is itself a lottery. The default run on three CPU set-ups (AMX and Zen 5 in bf16, AVX2
+kernels in fp32; docs/results/cross-cpu.md) gave 5D against 3D intervals 0.30, 2.33 and 2.06 dB wide: "holds" on
+one CPU, "within noise" on the others.
 """
 from __future__ import annotations
 
@@ -24,6 +30,7 @@ from nerfpipe.image.metrics import METRICS, metric_of
 
 CONFIDENCE = 0.95
 EQUIVALENCE_FLOORS = 10          # "no difference" holds inside +- this many floors
+MIN_EQUIVALENCE_SEEDS = 3        # ... from at least this many seeds
 # Differences below these are never called a difference, however small the spread (the metric registry's floors).
 FLOORS = {name: m.floor for name, m in METRICS.items()}
 RULE = ("A difference between two methods is the mean over seeds of the per-seed difference (paired by seed), with "
@@ -32,8 +39,10 @@ RULE = ("A difference between two methods is the mean over seeds of the per-seed
         + ", ".join(f"{m.floor:g}{' ' + m.unit if m.unit else ''} {m.label}" for m in METRICS.values())
         + "); it **does not hold** when the interval lies on the other side by as much; otherwise it is **within "
         "noise**. With one seed no interval exists and every difference is within noise. \"No difference\" holds "
-        f"when the whole interval lies within {EQUIVALENCE_FLOORS} floors of 0. \"Detectable\" is the interval's "
-        "half-width: the smallest difference the comparison could call at its seed count.")
+        f"when the whole interval lies within {EQUIVALENCE_FLOORS} floors of 0 and comes from at least "
+        f"{MIN_EQUIVALENCE_SEEDS} seeds (two seeds' interval width is too unreliable to show agreement). "
+        "\"Detectable\" is the interval's half-width: the smallest difference the comparison could call at its "
+        "seed count.")
 
 
 def floor_for(metric: str) -> float:
@@ -74,10 +83,11 @@ class Difference:
 
     @property
     def equivalent(self) -> bool:
-        """The whole interval lies within the equivalence margin."""
+        """The whole interval lies within the equivalence margin, from at least MIN_EQUIVALENCE_SEEDS seeds."""
         margin = EQUIVALENCE_FLOORS * self.floor
         lo, hi = self.interval
-        return math.isfinite(self.half_width) and -margin <= lo and hi <= margin
+        return (math.isfinite(self.half_width) and self.n >= MIN_EQUIVALENCE_SEEDS and -margin <= lo
+                and hi <= margin)
 
 
 def difference(a: list[float] | np.ndarray, b: list[float] | np.ndarray, metric: str) -> Difference:

@@ -21,10 +21,13 @@ from nerfpipe.nerf.render import OccupancyGrid, grid_density_fn, render_image, r
 class SpeedOptions:
     """Code paths that change a step's cost and not its result, chosen when a model is built (bench/levers.py
     measures each against its plain counterpart): network queries padded to a few fixed batch sizes (oneDNN reuses
-    their kernels), ReLU in place, occupancy-grid updates through the density head only."""
+    their kernels), ReLU in place, occupancy-grid updates through the density head only; and, for whole images,
+    early ray termination (colour queried only where a sample's render weight reaches
+    ``render.renderer.VISIBLE_WEIGHT``: each pixel moves by < 1e-4, bench/render_speed.py)."""
     pad_batches: bool = True
     inplace_relu: bool = True
     density_only_updates: bool = True
+    early_termination: bool = True
 
 
 @dataclass
@@ -96,7 +99,8 @@ class NeRFModel:
         return render_image(rays_o, rays_d, near=near, far=far, coarse=self.coarse, fine=self.fine, times=times,
                             n_coarse=self.cfg.n_coarse, n_fine=self.cfg.n_fine, perturb=False,
                             white_background=white_background, precision=precision, chunk=chunk, grid=self.grid,
-                            bins=self.cfg.stratified, pad_batches=self.speed.pad_batches)
+                            bins=self.cfg.stratified, pad_batches=self.speed.pad_batches,
+                            early_stop=self.speed.early_termination)
 
 
 def build_model(cfg, device: torch.device, speed: SpeedOptions = SpeedOptions()) -> NeRFModel:

@@ -17,6 +17,7 @@ from nerfpipe.evaluation import verdicts
 from nerfpipe.evaluation.claims import CLAIMS, Check, paired
 from nerfpipe.evaluation.reference import SOURCE, TABLE1, TABLE1_NO_PE_DROP_DB
 from nerfpipe.image.metrics import METRICS, REPORT_PSNR_OFFSET_DB, perceptual_names
+from nerfpipe.nerf.fields import FIELDS
 from nerfpipe.reporting import overview
 from nerfpipe.reporting.claims import check_line, quote, render_claim
 from nerfpipe.reporting.inputs import Inputs
@@ -171,18 +172,20 @@ def dynamic_section(inp: Inputs, moving_floor_db: float | None = None) -> list[s
 
 
 def _dnerf_variant_lines(table: pd.DataFrame, runs: pd.DataFrame, moving_floor_db: float | None) -> list[str]:
-    """Every other D-NeRF member (e.g. fewer time frequencies) against the report's ``dnerf`` and T-NeRF, paired
-    by seed."""
+    """Every other dynamic member (a D-NeRF with other knobs, the space-time planes fields) against the report's
+    ``dnerf`` and T-NeRF, paired by seed."""
     trained = set(runs["name"])
-    variants = [n for n in table.loc[table["field"] == "dnerf", "name"] if n != "dnerf" and n in trained]
+    variants = [(n, f) for n, f in zip(table["name"], table["field"])
+                if n not in ("dnerf", "tnerf") and n in trained and f in FIELDS]
     out = []
-    for name in variants:
-        out.append(f"`{name}` (a D-NeRF with the knobs of `pretrain.models.{name}`) against the report's D-NeRF "
-                   f"(`dnerf`) and T-NeRF, the same seeds:")
+    for name, field in variants:
+        what = "a D-NeRF with other knobs" if field == "dnerf" else f"`{field}`: {FIELDS[field].summary}"
+        out.append(f"`{name}` ({what}; `pretrain.models.{name}`) against the report's D-NeRF (`dnerf`) and T-NeRF, "
+                   f"the same seeds:")
         out.append("")
         for other, verb in (("dnerf", "beats the report's D-NeRF"), ("tnerf", "beats T-NeRF")):
             for metric, label in (("psnr", "PSNR"), ("ssim", "SSIM"), ("psnr_moving", "moving-pixel PSNR")):
-                if metric in runs:
+                if metric in runs and other in trained:
                     out.append(check_line(Check(f"`{name}` {verb} in {label}", "pretrain", name, other, metric),
                                           runs, moving_floor_db))
         out.append("")

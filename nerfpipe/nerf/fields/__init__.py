@@ -17,6 +17,7 @@ from torch import nn
 from nerfpipe.nerf.fields.dnerf import DNeRFField
 from nerfpipe.nerf.fields.nerf import NeRFField
 from nerfpipe.nerf.fields.planes import TriPlaneField
+from nerfpipe.nerf.fields.spacetime import PlanesDeformField, SpaceTimePlanesField
 
 Family = Literal["static", "dynamic"]
 
@@ -63,6 +64,17 @@ def _dnerf(**kw) -> nn.Module:
                       inplace_relu=kw.get("inplace_relu", True))
 
 
+def _planes_deform(resolutions, channels, depth, width, dir_freqs, bound, deform_resolutions, time_resolution,
+                   deform_depth, deform_width, tv_weight, time_smooth_weight, time_l1_weight,
+                   inplace_relu: bool = True) -> nn.Module:
+    """A static ``planes`` canonical field (its planes, ``depth`` x ``width`` colour MLP) and a deformation from
+    space-time planes (``deform_resolutions`` x ``time_resolution``, the same channels) through a
+    ``deform_depth`` x ``deform_width`` MLP."""
+    canonical = TriPlaneField(resolutions, channels, depth, width, dir_freqs, bound, inplace_relu)
+    return PlanesDeformField(canonical, deform_resolutions, time_resolution, channels, deform_depth, deform_width,
+                             tv_weight, time_smooth_weight, time_l1_weight, inplace_relu)
+
+
 @dataclass(frozen=True)
 class FieldKind:
     """One field kind: its name in params (``field: <name>``), the training group it fits, how to build it, and
@@ -75,6 +87,7 @@ class FieldKind:
     knobs: Mapping[str, str]
     summary: str
     options: tuple[str, ...] = ()     # the speed options (nerf.model.SpeedOptions) its constructor takes
+    deforms: bool = False             # has ``deformation(x, t) -> dx`` (the delta map's source, report Sec. 6)
 
     def kwargs(self, cfg: Any) -> dict:
         """Constructor arguments from a config object (attributes named as the knobs); None means "not given"."""
@@ -90,6 +103,9 @@ _MLP = {"depth": "depth", "width": "width", "skips": "skips"}
 _RELU = ("inplace_relu",)
 _DEFORM = {k: k for k in ("time_freqs", "deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs",
                           "deform_l1", "deform_head_init")}
+_PLANES = {"plane_resolutions": "resolutions", "plane_channels": "channels", "depth": "depth", "width": "width",
+           "dir_freqs": "dir_freqs", "scene_bound": "bound"}
+_SPACETIME = {k: k for k in ("time_resolution", "tv_weight", "time_smooth_weight", "time_l1_weight")}
 FIELDS: dict[str, FieldKind] = {k.name: k for k in (
     FieldKind("nerf5d", "static", _nerf(), {**_MLP, "xyz_freqs": "xyz_freqs", "dir_freqs": "dir_freqs"},
               "NeRF: PE(x) trunk, PE(d) colour branch", _RELU),
@@ -97,15 +113,21 @@ FIELDS: dict[str, FieldKind] = {k.name: k for k in (
               "NeRF without view directions", _RELU),
     FieldKind("nerf5d_nope", "static", _nerf(xyz_freqs=None, dir_freqs=None), dict(_MLP),
               "NeRF on raw x and d, no positional encoding", _RELU),
-    FieldKind("planes", "static", TriPlaneField,
-              {"plane_resolutions": "resolutions", "plane_channels": "channels", "depth": "depth", "width": "width",
-               "dir_freqs": "dir_freqs", "scene_bound": "bound"},
+    FieldKind("planes", "static", TriPlaneField, dict(_PLANES),
               "K-Planes-style xy/xz/yz feature planes and small MLPs (beyond the report)", _RELU),
     FieldKind("tnerf", "dynamic", _nerf(time_freqs=TNERF_TIME_FREQS),
               {**_MLP, "xyz_freqs": "xyz_freqs", "dir_freqs": "dir_freqs", "time_freqs": "time_freqs"},
               "T-NeRF: NeRF with PE(t) as an extra trunk input", _RELU),
     FieldKind("dnerf", "dynamic", _dnerf, {**_MLP, "xyz_freqs": "xyz_freqs", "dir_freqs": "dir_freqs", **_DEFORM},
-              "D-NeRF: a deformation MLP (x, t) -> dx into a static canonical NeRF", _RELU),
+              "D-NeRF: a deformation MLP (x, t) -> dx into a static canonical NeRF", _RELU, deforms=True),
+    FieldKind("kplanes", "dynamic", SpaceTimePlanesField, {**_PLANES, **_SPACETIME},
+              "K-Planes-style space (xy, xz, yz) and space-time (xt, yt, zt) feature planes and small MLPs (beyond "
+              "the report)", _RELU),
+    FieldKind("planes_deform", "dynamic", _planes_deform,
+              {**_PLANES, **_SPACETIME, "deform_plane_resolutions": "deform_resolutions",
+               "deform_depth": "deform_depth", "deform_width": "deform_width"},
+              "D-NeRF's deformation on planes: dx from space-time planes into a static planes field (beyond the "
+              "report)", _RELU, deforms=True),
 )}
 
 
@@ -131,5 +153,5 @@ def field_from_config(cfg: Any, **options) -> nn.Module:
     return make_field(cfg.field, **kind.kwargs(cfg), **{k: v for k, v in options.items() if k in kind.options})
 
 
-__all__ = ["DNeRFField", "FIELDS", "FieldKind", "NeRFField", "TNERF_TIME_FREQS", "TriPlaneField", "field_from_config",
-           "field_kinds", "make_field"]
+__all__ = ["DNeRFField", "FIELDS", "FieldKind", "NeRFField", "PlanesDeformField", "SpaceTimePlanesField",
+           "TNERF_TIME_FREQS", "TriPlaneField", "field_from_config", "field_kinds", "make_field"]

@@ -76,8 +76,15 @@ class DNeRFField(nn.Module):
                 self.penalty = self.deform_l1 * dx.reshape(-1, 3)[moving].abs().sum(dim=-1).mean()
         return self.canonical(x.float() + dx, d, None)
 
-    def density(self, x: torch.Tensor, t: torch.Tensor | None = None) -> torch.Tensor:
-        """sigma (N,) of the canonical field at x + dx(x, t), without the colour branch."""
+    def geometry(self, x: torch.Tensor, t: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """The canonical field's (sigma, trunk output) at x + dx(x, t)."""
         if t is None:
             raise ValueError("a D-NeRF field needs t (N, 1); got t=None")
-        return self.canonical.density(x.float() + self.deformation(x, t), None)
+        return self.canonical.geometry(x.float() + self.deformation(x, t), None)
+
+    def colour(self, h: torch.Tensor, d: torch.Tensor | None) -> torch.Tensor:
+        return self.canonical.colour(h, d)
+
+    def density(self, x: torch.Tensor, t: torch.Tensor | None = None) -> torch.Tensor:
+        """sigma (N,) of the canonical field at x + dx(x, t), without the colour branch."""
+        return self.geometry(x, t)[0]

@@ -72,38 +72,43 @@ class NeRFField(nn.Module):
         raw_sigma = self.sigma_head(h).squeeze(-1).float()
         return torch.relu(raw_sigma) if self.sigma_activation == "relu" else nn.functional.softplus(raw_sigma)
 
+    def _time(self, t: torch.Tensor | None, n: int) -> torch.Tensor | None:
+        if not self.uses_time:
+            return None
+        if t is None:
+            raise ValueError("this field uses time (uses_time=True) but got t=None; pass t (N, 1)")
+        return flatten_points("t", t, 1, n)
+
+    def geometry(self, x: torch.Tensor, t: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(sigma (N,), the trunk's output h (N, width)) of points x (N, 3): all but the colour branch."""
+        x = flatten_points("x", x, 3)
+        h = self.encode_inputs(x, self._time(t, x.shape[0]))
+        with phase("mlp"):
+            h = self.trunk(h)
+            return self._sigma(h), h
+
+    def colour(self, h: torch.Tensor, d: torch.Tensor | None) -> torch.Tensor:
+        """rgb (N, 3) in [0, 1], fp32, of trunk outputs h (N, width) seen along unit directions d (N, 3)."""
+        if self.dir_enc is not None:
+            if d is None:
+                raise ValueError("this field uses view directions (uses_directions=True) but got d=None")
+            d = flatten_points("d", d, 3, h.shape[0])
+            with fp32_region(d), phase("encode"):
+                enc_d = self.dir_enc(d)
+        with phase("mlp"):
+            feat = self.feature(h)
+            if self.dir_enc is not None:
+                feat = torch.cat([feat, enc_d.to(feat.dtype)], dim=-1)
+            return torch.sigmoid(self.rgb_out(torch.relu(self.rgb_hidden(feat))).float())
+
     def density(self, x: torch.Tensor, t: torch.Tensor | None = None) -> torch.Tensor:
         """sigma (N,) alone: the trunk and the density head, without the colour branch (occupancy-grid updates)."""
-        x = flatten_points("x", x, 3)
-        if self.uses_time:
-            if t is None:
-                raise ValueError("this field uses time (uses_time=True) but got t=None; pass t (N, 1)")
-            t = flatten_points("t", t, 1, x.shape[0])
-        with phase("mlp"):
-            return self._sigma(self.trunk(self.encode_inputs(x, t)))
+        return self.geometry(x, t)[0]
 
     def forward(self, x: torch.Tensor, d: torch.Tensor | None = None, t: torch.Tensor | None = None
                 ) -> tuple[torch.Tensor, torch.Tensor]:
         lead = x.shape[:-1]
-        x = flatten_points("x", x, 3)
-        n = x.shape[0]
-        if self.uses_directions:
-            if d is None:
-                raise ValueError("this field uses view directions (uses_directions=True) but got d=None")
-            d = flatten_points("d", d, 3, n)
-        if self.uses_time:
-            if t is None:
-                raise ValueError("this field uses time (uses_time=True) but got t=None; pass t (N, 1)")
-            t = flatten_points("t", t, 1, n)
-        h = self.encode_inputs(x, t)
-        if self.dir_enc is not None:
-            with fp32_region(d), phase("encode"):
-                enc_d = self.dir_enc(d)
-        with phase("mlp"):
-            h = self.trunk(h)
-            sigma = self._sigma(h)
-            feat = self.feature(h)
-            if self.dir_enc is not None:
-                feat = torch.cat([feat, enc_d.to(feat.dtype)], dim=-1)
-            rgb = torch.sigmoid(self.rgb_out(torch.relu(self.rgb_hidden(feat))).float())
-        return rgb.reshape(*lead, 3), sigma.reshape(lead)
+        if self.uses_directions and d is None:
+            raise ValueError("this field uses view directions (uses_directions=True) but got d=None")
+        sigma, h = self.geometry(x, t)
+        return self.colour(h, d).reshape(*lead, 3), sigma.reshape(lead)

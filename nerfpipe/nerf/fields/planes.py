@@ -55,13 +55,43 @@ def sample_planes(planes: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
     return (values[0] * values[1] * values[2])[..., 0].t()
 
 
-class TriPlaneField(nn.Module):
+class PlaneDecoder(nn.Module):
+    """Decodes plane features as K-Planes' hybrid model: a density MLP (one hidden layer of ``width``) gives sigma and
+    geometry features, a colour MLP (``depth`` x ``width``) maps them and PE(d) to rgb. A subclass makes its planes,
+    then calls :meth:`build_decoder` (so the planes draw their initial values first)."""
+
+    uses_directions = True
+
+    def build_decoder(self, in_dim: int, depth: int, width: int, dir_freqs: int, inplace_relu: bool) -> None:
+        if depth < 1 or width < 1:
+            raise ValueError(f"need depth, width >= 1; got depth={depth}, width={width}")
+        self.density_net = MLP(in_dim, 1 + GEOMETRY_FEATURES, 1, width, inplace_relu=inplace_relu)
+        self.dir_enc = PositionalEncoding(3, dir_freqs, True, REFERENCE_BASE)
+        self.colour_net = MLP(GEOMETRY_FEATURES + self.dir_enc.out_dim, 3, depth, width, (), inplace_relu=inplace_relu)
+
+    def decode_density(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(sigma (N,) fp32, geometry features (N, GEOMETRY_FEATURES)) of plane features (N, in_dim)."""
+        with phase("mlp"):
+            h = self.density_net(features)
+        return TruncExp.apply(h[:, 0].float() - DENSITY_BIAS), h[:, 1:]
+
+    def colour(self, geometry: torch.Tensor, d: torch.Tensor | None) -> torch.Tensor:
+        """rgb (N, 3) in [0, 1], fp32, of geometry features (N, GEOMETRY_FEATURES) seen along unit directions d."""
+        if d is None:
+            raise ValueError("this field uses view directions (uses_directions=True) but got d=None")
+        d = flatten_points("d", d, 3, geometry.shape[0])
+        with fp32_region(d), phase("encode"):
+            enc_d = self.dir_enc(d)
+        with phase("mlp"):
+            return torch.sigmoid(self.colour_net(torch.cat([geometry, enc_d.to(geometry.dtype)], dim=-1)).float())
+
+
+class TriPlaneField(PlaneDecoder):
     """``field(x (N, 3), d (N, 3) unit, t=None) -> (rgb (N, 3) in [0, 1], sigma (N,) >= 0)``, fp32 whatever the
     autocast (the look-ups run in fp32, the MLPs under it). ``resolutions``: texels per plane side, one scale each;
     ``channels``: features per plane and scale; ``depth`` x ``width``: the colour MLP's hidden layers (the density
     MLP has one hidden layer of ``width``); ``bound``: the box [-b, b]^3 the planes span."""
 
-    uses_directions = True
     uses_time = False
 
     def __init__(self, resolutions: tuple[int, ...] = (64, 128, 256), channels: int = 16, depth: int = 2,
@@ -76,9 +106,7 @@ class TriPlaneField(nn.Module):
         self.resolutions, self.channels, self.bound = resolutions, int(channels), float(bound)
         self.planes = nn.ParameterList(nn.Parameter(torch.empty(3, channels, r, r).uniform_(0.1, 0.5))
                                        for r in resolutions)
-        self.density_net = MLP(channels * len(resolutions), 1 + GEOMETRY_FEATURES, 1, width, inplace_relu=inplace_relu)
-        self.dir_enc = PositionalEncoding(3, dir_freqs, True, REFERENCE_BASE)
-        self.colour_net = MLP(GEOMETRY_FEATURES + self.dir_enc.out_dim, 3, depth, width, (), inplace_relu=inplace_relu)
+        self.build_decoder(channels * len(resolutions), depth, width, dir_freqs, inplace_relu)
 
     def features(self, x: torch.Tensor) -> torch.Tensor:
         """The concatenated plane features ``(N, C * len(resolutions))`` of points x (N, 3)."""
@@ -86,29 +114,19 @@ class TriPlaneField(nn.Module):
             u = x / self.bound
             return torch.cat([sample_planes(p, u) for p in self.planes], dim=-1)
 
-    def _density_and_geometry(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        f = self.features(x)
-        with phase("mlp"):
-            h = self.density_net(f)
-        return TruncExp.apply(h[:, 0].float() - DENSITY_BIAS), h[:, 1:]
+    def geometry(self, x: torch.Tensor, t: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(sigma (N,), geometry features (N, GEOMETRY_FEATURES)) of points x (N, 3)."""
+        return self.decode_density(self.features(flatten_points("x", x, 3)))
 
     def density(self, x: torch.Tensor, t: torch.Tensor | None = None) -> torch.Tensor:
         """sigma (N,) alone, without the colour MLP (occupancy-grid updates)."""
-        return self._density_and_geometry(flatten_points("x", x, 3))[0]
+        return self.geometry(x)[0]
 
     def forward(self, x: torch.Tensor, d: torch.Tensor | None = None, t: torch.Tensor | None = None
                 ) -> tuple[torch.Tensor, torch.Tensor]:
         lead = x.shape[:-1]
-        x = flatten_points("x", x, 3)
-        if d is None:
-            raise ValueError("this field uses view directions (uses_directions=True) but got d=None")
-        d = flatten_points("d", d, 3, x.shape[0])
-        sigma, geometry = self._density_and_geometry(x)
-        with fp32_region(d), phase("encode"):
-            enc_d = self.dir_enc(d)
-        with phase("mlp"):
-            rgb = torch.sigmoid(self.colour_net(torch.cat([geometry, enc_d.to(geometry.dtype)], dim=-1)).float())
-        return rgb.reshape(*lead, 3), sigma.reshape(lead)
+        sigma, geometry = self.geometry(x)
+        return self.colour(geometry, d).reshape(*lead, 3), sigma.reshape(lead)
 
 
-__all__ = ["PLANE_AXES", "TriPlaneField", "TruncExp", "sample_planes"]
+__all__ = ["PLANE_AXES", "PlaneDecoder", "TriPlaneField", "TruncExp", "sample_planes"]

@@ -40,6 +40,19 @@ def _call(field, x: torch.Tensor, d: torch.Tensor | None, t: torch.Tensor | None
     return None if rgb is None else rgb[:n], sigma[:n]
 
 
+def query_rows(fn, *inputs: torch.Tensor | None, pad: bool = True) -> tuple[torch.Tensor, ...]:
+    """``fn(*inputs) -> tuple of (rows, ...) tensors`` without autograd, over the rows of the inputs in slices of at
+    most ``MAX_QUERY_ROWS``, each call padded to its bucket; the outputs concatenated."""
+    n = inputs[0].shape[0]
+    outs = []
+    for i in range(0, n, MAX_QUERY_ROWS):
+        m = min(n - i, MAX_QUERY_ROWS)
+        rows = padded_rows(m) if pad else m
+        res = fn(*(_pad(None if v is None else v[i:i + m], rows) for v in inputs))
+        outs.append([r[:m] for r in res])
+    return tuple(torch.cat(parts) for parts in zip(*outs))
+
+
 def query_field(field, x: torch.Tensor, d: torch.Tensor | None, t: torch.Tensor | None, *, pad: bool = True):
     """``field(x, d, t)`` -> (rgb | None, sigma) for the rows of ``x``; ``pad``: each call's rows padded to their
     bucket (bench/levers.py measures what that buys). Without autograd, in slices of at most ``MAX_QUERY_ROWS`` rows."""

@@ -8,10 +8,15 @@ import torch
 from nerfpipe.core.profiling import phase
 from nerfpipe.core.runtime import autocast
 from nerfpipe.nerf.checks import check_tensor
-from nerfpipe.nerf.render.batching import query_field
+from nerfpipe.nerf.render.batching import query_field, query_rows
 from nerfpipe.nerf.render.occupancy import OccupancyGrid, occupancy_samples
 from nerfpipe.nerf.render.point_sampling import hierarchical_samples, stratified_samples
-from nerfpipe.nerf.render.volume import volume_render
+from nerfpipe.nerf.render.volume import compute_weights, volume_render
+
+# Early ray termination without autograd: a sample whose render weight is below this gets no colour query (its
+# colour counts as 0). A ray has at most a few hundred samples, so its colour moves by < 1e-4 (-80 dB); the density,
+# and so opacity and depth, stay exact.
+VISIBLE_WEIGHT = 1e-6
 
 
 class Field(Protocol):
@@ -45,9 +50,31 @@ def _pass(field, t_samples, rays_o, rays_d, viewdirs, times, precision, white_ba
     return out
 
 
+def _visible_query(field, x, d, tt, kept, t, delta, rays_d, precision, pad: bool
+                   ) -> tuple[torch.Tensor, torch.Tensor, int]:
+    """Density of every kept sample, colour only of those whose render weight reaches VISIBLE_WEIGHT (early ray
+    termination and empty space in one rule): (rgb (M, 3), sigma (M,), colour queries)."""
+    n_rays, n_samples = t.shape
+    if x.shape[0] == 0:
+        return x.new_zeros((0, 3)), x.new_zeros(0), 0
+    with autocast(rays_d.device, precision):
+        sigma_kept, geometry = query_rows(field.geometry, x, tt, pad=pad)
+    sigma = t.new_zeros(n_rays * n_samples).index_copy(0, kept, sigma_kept.float()).reshape(n_rays, n_samples)
+    weights = compute_weights(sigma, t, rays_d, delta).reshape(-1).index_select(0, kept)
+    visible = torch.nonzero(weights >= VISIBLE_WEIGHT).squeeze(1)
+    rgb = sigma_kept.new_zeros((kept.shape[0], 3))
+    if visible.numel():
+        with autocast(rays_d.device, precision):
+            (colour,) = query_rows(lambda g, d_: (field.colour(g, d_),), geometry.index_select(0, visible),
+                                   None if d is None else d.index_select(0, visible), pad=pad)
+        rgb = rgb.index_copy(0, visible, colour.float())
+    return rgb, sigma_kept, int(visible.numel())
+
+
 def _grid_pass(field, grid: OccupancyGrid, rays_o, rays_d, viewdirs, times, near, far, n_samples, perturb,
-               generator, precision, white_background, return_samples, pad_batches):
-    """One pass over the occupied samples only: the field sees (M, 3) points, M = number of kept samples."""
+               generator, precision, white_background, return_samples, pad_batches, early_stop=False):
+    """One pass over the occupied samples only: the field sees (M, 3) points, M = number of kept samples.
+    ``early_stop`` (no autograd, a field with ``geometry`` / ``colour``): colour only where it is visible."""
     with phase("occupancy_samples"):
         t, delta, keep = occupancy_samples(rays_o, rays_d, near, far, grid, n_samples, perturb=perturb,
                                            generator=generator)
@@ -59,8 +86,11 @@ def _grid_pass(field, grid: OccupancyGrid, rays_o, rays_d, viewdirs, times, near
         x = rays_o.index_select(0, ray) + t.reshape(-1).index_select(0, kept)[:, None] * rays_d.index_select(0, ray)
         d = viewdirs.index_select(0, ray) if field.uses_directions else None
         tt = times.index_select(0, ray) if field.uses_time else None
-    with autocast(rays_o.device, precision):
-        rgb_kept, sigma_kept = query_field(field, x, d, tt, pad=pad_batches)   # M == 0 too: the loss stays in the graph
+    if early_stop and not torch.is_grad_enabled() and hasattr(field, "geometry"):
+        rgb_kept, sigma_kept, _ = _visible_query(field, x, d, tt, kept, t, delta, rays_d, precision, pad_batches)
+    else:
+        with autocast(rays_o.device, precision):
+            rgb_kept, sigma_kept = query_field(field, x, d, tt, pad=pad_batches)   # M == 0 too: the loss stays
     with phase("composite"):
         sigma = t.new_zeros(n_rays * n_samples).index_copy(0, kept, sigma_kept.float()).reshape(n_rays, n_samples)
         rgb = t.new_zeros((n_rays * n_samples, 3)).index_copy(0, kept, rgb_kept.float()).reshape(n_rays, n_samples, 3)
@@ -76,7 +106,7 @@ def render_rays(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coarse
                 times: torch.Tensor | None = None, n_coarse: int = 64, n_fine: int = 0, perturb: bool = True,
                 white_background: bool = True, precision: str = "fp32", generator: torch.Generator | None = None,
                 return_samples: bool = False, grid: OccupancyGrid | None = None, bins: str = "equal",
-                pad_batches: bool = True) -> dict[str, dict[str, torch.Tensor] | None]:
+                pad_batches: bool = True, early_stop: bool = False) -> dict[str, dict[str, torch.Tensor] | None]:
     """Render rays ``rays_o``, ``rays_d`` (R, 3) (``rays_d`` unnormalised, as from the camera) between near and far.
 
     ``times`` (R, 1) are per-ray times for fields with ``uses_time``. ``n_fine > 0`` adds NeRF's hierarchical pass
@@ -88,7 +118,8 @@ def render_rays(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coarse
     ``grid``: an occupancy grid; then the n_coarse stratified samples span the ray's chord through the grid's box,
     only occupied ones are evaluated, and there is no fine pass (n_fine must be 0). That pass adds
     ``samples_per_ray`` (R,), the evaluated samples; ``pad_batches`` pads its query to a few fixed sizes
-    (:mod:`.batching`).
+    (:mod:`.batching`); ``early_stop`` (without autograd) queries the colour only of samples whose render weight
+    reaches :data:`VISIBLE_WEIGHT`.
 
     Returns ``{"coarse": {...}, "fine": {...} | None}``; each pass holds rgb (R, 3), depth (R,), acc (R,),
     weights (R, S) and, with ``return_samples``, t (R, S), points (R, S, 3), sigma (R, S), sample_rgb (R, S, 3).
@@ -116,7 +147,7 @@ def render_rays(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coarse
             raise ValueError(f"the occupancy grid replaces the hierarchical pass: expected n_fine=0 and fine=None, "
                              f"got n_fine={n_fine}" + (" and a fine field" if fine is not None else ""))
         out = _grid_pass(coarse, grid, rays_o, rays_d, viewdirs, times, near, far, n_coarse, perturb, generator,
-                         precision, white_background, return_samples, pad_batches)
+                         precision, white_background, return_samples, pad_batches, early_stop)
         return {"coarse": out, "fine": None}
     t_coarse = stratified_samples(rays_o, rays_d, near, far, n_coarse, perturb=perturb, generator=generator, bins=bins)
     out_coarse = _pass(coarse, t_coarse, rays_o, rays_d, viewdirs, times, precision, white_background, return_samples)
@@ -134,10 +165,11 @@ def render_image(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coars
                  times: torch.Tensor | float | None = None, n_coarse: int = 64, n_fine: int = 0,
                  perturb: bool = False, white_background: bool = True, precision: str = "fp32",
                  chunk: int = 4096, generator: torch.Generator | None = None, grid: OccupancyGrid | None = None,
-                 bins: str = "equal", pad_batches: bool = True) -> dict[str, torch.Tensor]:
+                 bins: str = "equal", pad_batches: bool = True, early_stop: bool = False) -> dict[str, torch.Tensor]:
     """Render an image of rays (H, W, 3) in chunks of ``chunk`` rays without autograd (memory bounded by chunk).
 
-    ``times`` is a float (one time for the whole image) or (H, W, 1). Returns the last pass (fine when n_fine > 0)
+    ``times`` is a float (one time for the whole image) or (H, W, 1); ``early_stop``: see :func:`render_rays`.
+    Returns the last pass (fine when n_fine > 0)
     as rgb (H, W, 3), depth (H, W), acc (H, W), plus rgb_coarse (H, W, 3) when there is a fine pass.
     """
     check_tensor("rays_o", rays_o, ndim=3, last_dim=3)
@@ -163,7 +195,7 @@ def render_image(rays_o: torch.Tensor, rays_d: torch.Tensor, *, near, far, coars
         out = render_rays(flat_o[sl], flat_d[sl], near=_chunk(near, sl), far=_chunk(far, sl), coarse=coarse,
                           fine=fine, times=None if flat_t is None else flat_t[sl], n_coarse=n_coarse,
                           n_fine=n_fine, perturb=perturb, white_background=white_background, precision=precision,
-                          generator=generator, grid=grid, bins=bins, pad_batches=pad_batches)
+                          generator=generator, grid=grid, bins=bins, pad_batches=pad_batches, early_stop=early_stop)
         last = out["fine"] if out["fine"] is not None else out["coarse"]
         for k in ("rgb", "depth", "acc"):
             parts[k].append(last[k])
