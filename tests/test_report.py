@@ -85,24 +85,27 @@ def test_claims_of_the_samplers_get_paired_verdicts(tmp_path):
     assert "- the delta sampler gives higher PSNR (the report: +0.2 dB): **holds**" in strict    # whole frames: judged
 
 
-def test_a_second_dnerf_member_is_paired_with_the_reports_dnerf_and_tnerf(tmp_path):
+def test_other_dynamic_members_are_paired_with_the_reports_dnerf_and_tnerf(tmp_path):
     inp = _inputs(tmp_path)
-    psnrs = {"tnerf": (18.8, 18.7, 18.75), "dnerf": (17.4, 17.6, 17.5), "dnerf_t4": (19.1, 18.7, 18.9)}
+    psnrs = {"tnerf": (18.8, 18.7, 18.75), "dnerf": (17.4, 17.6, 17.5), "dnerf_t4": (19.1, 18.7, 18.9),
+             "kp": (18.0, 18.1, 18.2)}
     rows = []
     for name, values in psnrs.items():
-        field = "tnerf" if name == "tnerf" else "dnerf"
+        field = {"tnerf": "tnerf", "kp": "kplanes"}.get(name, "dnerf")
         for seed, p in enumerate(values):
             _metric(inp, "pretrain", f"{name}-{seed}", name=name, field=field, seed=seed, psnr=p, ssim=0.7,
                     psnr_moving=7.0 + seed, psnr_min_view=p - 1, train_seconds=40.0)
         rows.append(dict(name=name, field=field, seeds=len(values), psnr=sum(values) / len(values), ssim=0.7))
     pd.DataFrame(rows).to_csv(inp.tables / "pretrain.csv", index=False)
     text = build_report(inp, {})
-    assert "`dnerf_t4` (a D-NeRF with the knobs of `pretrain.models.dnerf_t4`)" in text
+    assert "`dnerf_t4` (a D-NeRF with other knobs; `pretrain.models.dnerf_t4`)" in text
+    assert "`kp` (`kplanes`: K-Planes-style space" in text            # a beyond-report field: named by its kind
+    assert "- `kp` beats T-NeRF in PSNR: **does not hold** (-0.65 dB" in text
     # +1.7, +1.1, +1.4 dB over dnerf: holds; +0.3, 0.0, +0.15 over tnerf, the spread as large as the mean: within noise
     assert "- `dnerf_t4` beats the report's D-NeRF in PSNR: **holds** (+1.40 dB" in text
     assert "- `dnerf_t4` beats T-NeRF in PSNR: **within noise** (+0.15 dB" in text
     assert "- `dnerf_t4` beats T-NeRF in SSIM: **within noise** (+0.0000" in text
-    assert "`tnerf` (a D-NeRF" not in text and "`dnerf` (a D-NeRF" not in text
+    assert "`tnerf` (" not in text and "`dnerf` (a D-NeRF" not in text
 
 
 def test_missing_inputs_are_said_not_invented(tmp_path):
