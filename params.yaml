@@ -1,9 +1,9 @@
 # nerfpipe parameters: one section per stage (example-get-started style). Each stage in dvc.yaml depends on exactly
 # the keys it reads, so editing a knob reruns just its dependents. Every knob that shapes a result is here: a stage
 # refuses to run on a code default (docs/CONVENTIONS.md). `seeds` lists are expanded by dvc.yaml's `matrix`.
-# Budgets (steps, rays, image size) are sized for the report's claims to be testable (docs/results/dynamic-defaults.md):
-# `dvc repro` takes about 27 minutes on 2 Zen 5 cores in bf16; a CPU without native bf16 needs about twice an AMX
-# CPU's time (docs/results/cross-cpu.md).
+# Budgets (steps, rays, image size) are sized for the report's claims to be testable
+# (docs/results/dynamic-defaults.md): `dvc repro` takes 25 minutes on 2 Zen 5 cores in bf16 (about 40 on AMX); a CPU
+# without native bf16 needs about twice an AMX CPU's time (docs/results/cross-cpu.md).
 
 data:
   image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
