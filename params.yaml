@@ -2,8 +2,7 @@
 # the keys it reads, so editing a knob reruns just its dependents. Every knob that shapes a result is here: a stage
 # refuses to run on a code default (docs/CONVENTIONS.md). `seeds` lists are expanded by dvc.yaml's `matrix`.
 # Budgets (steps, rays, image size) are sized for the report's claims to be testable
-# (docs/results/dynamic-defaults.md): `dvc repro` takes 25 minutes on 2 Zen 5 cores in bf16 (about 40 on AMX); a CPU
-# without native bf16 needs about twice an AMX CPU's time (docs/results/cross-cpu.md).
+# (docs/results/dynamic-defaults.md, docs/results/budget.md): `dvc repro` takes 19 minutes on 2 Zen 5 cores in bf16.
 
 data:
   image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
@@ -74,10 +73,12 @@ nerf:                       # shared by both NeRF training groups (train_static,
   field:                    # every member starts from these. The report's exact 5D NeRF: depth 8, width 256, skips [4],
                             # point_sampler hierarchical, n_coarse 64, n_fine 128, fine_network true (README)
     depth: 4
-    width: 128
+    width: 96               # 128 (relu): the same PSNR within a seed's spread at 2x the fp32 step (AVX2 kernels)
     skips: []               # the input joins the output of these layers (NeRF: [4] in its 8-layer trunk)
     xyz_freqs: 10           # PE(x) frequencies (nerf5d_nope ignores them)
     dir_freqs: 4            # PE(d) frequencies (nerf3d and nerf5d_nope ignore them)
+    sigma_activation: softplus  # NeRF's relu let 4 of 9 width-96 runs (and nerf5d_nope seed 1 at 128) die to an empty
+                            # scene by step 500: relu(sigma) < 0 everywhere has no gradient (docs/results/budget.md)
     point_sampler: occupancy
     n_coarse: 96            # occupancy: stratified samples over the ray's chord through the scene box
     n_fine: 0
@@ -124,7 +125,7 @@ eval_static:
 pretrain:
   seeds: [0, 1]             # the T-NeRF / D-NeRF comparison; fine-tuning continues finetune.start_seed
   train:                    # over nerf.train (the report pretrained both "to 50k" steps)
-    steps: 5000             # moving-pixel PSNR >= 18 dB on every seed (3000: 16.5-18.1; docs/results/dynamic-defaults.md)
+    steps: 5000             # moving-pixel PSNR >= 18 dB on every seed (6000: 17.7-19.4; docs/results/budget.md)
     eval_every: 500
     checkpoint_every: 500
   defaults: {}              # over nerf.field. The grid is estimated at random times, so it covers the whole motion, and
@@ -216,7 +217,7 @@ capacity:                   # right-sizing: every candidate trains `steps` steps
     member: nerf5d          # the member of train_static.variants whose keys the candidates override
     candidates:
       tiny:     {depth: 2, width: 64, xyz_freqs: 6}
-      small:    {depth: 3, width: 96}
+      small:    {depth: 3, width: 64}
       default:  {}
   dynamic:
     member: tnerf           # a member of pretrain.models

@@ -236,3 +236,36 @@ def test_the_deformation_has_its_own_pe_frequencies():
     assert own.xyz_enc.out_dim == 3 + 6 * 4 and shared.xyz_enc.out_dim == 3 + 6 * 10
     assert own.deform.layers[0].in_features == 3 + 6 * 4 + 1 + 2 * 4    # + PE(t) with its input
     assert own.canonical.xyz_enc.out_dim == shared.canonical.xyz_enc.out_dim == 3 + 6 * 10
+
+
+@pytest.mark.parametrize("kind", ["nerf5d", "tnerf", "dnerf"])
+def test_softplus_density_keeps_a_gradient_where_relu_has_none(kind):
+    # a field whose raw density is negative everywhere (an empty scene): relu gives sigma 0 and no gradient, so
+    # training cannot bring it back; softplus gives log(1 + e^raw) > 0 and a gradient e^raw / (1 + e^raw)
+    x, d, t = _inputs(32)
+    t = t + 0.05
+    grads = {}
+    for activation in ("relu", "softplus"):
+        f = _small(kind, sigma_activation=activation, **({"time_freqs": 3} if kind == "tnerf" else {}))
+        nerf = f.canonical if isinstance(f, DNeRFField) else f
+        with torch.no_grad():
+            nerf.sigma_head.weight.zero_()
+            nerf.sigma_head.bias.fill_(-2.0)
+        _, sigma = f(x, d, t)
+        expected = 0.0 if activation == "relu" else float(torch.log1p(torch.exp(torch.tensor(-2.0))))
+        assert torch.allclose(sigma, torch.full_like(sigma, expected), atol=1e-6)
+        sigma.sum().backward()
+        grads[activation] = nerf.sigma_head.bias.grad.item()
+    assert grads["relu"] == 0.0
+    assert grads["softplus"] == pytest.approx(32 / (1 + float(torch.exp(torch.tensor(2.0)))), rel=1e-5)
+
+
+def test_sigma_activation_reaches_the_field_from_its_config():
+    from nerfpipe.config.nerf import FieldConfig
+    from nerfpipe.nerf.fields import field_from_config
+    cfg = FieldConfig(field="dnerf", depth=2, width=16, skips=(), time_freqs=2, deform_depth=2, deform_width=16,
+                      deform_skips=(), deform_xyz_freqs=2, deform_l1=0.0, deform_head_init="zero",
+                      sigma_activation="softplus")
+    assert field_from_config(cfg).canonical.sigma_activation == "softplus"
+    with pytest.raises(ValueError, match="sigma_activation"):
+        make_field("nerf5d", depth=2, width=16, sigma_activation="exp")

@@ -10,6 +10,7 @@ from nerfpipe.config.scenes import EVAL_LOAD_KEYS, TRAIN_LOAD_KEYS, SceneLoadCon
 from nerfpipe.core.params import ConfigError, Precision, build, load_list, load_section, member_names, section, spec
 from nerfpipe.image.metrics import METRICS, perceptual_names
 from nerfpipe.nerf.fields import FIELDS, field_kinds
+from nerfpipe.nerf.fields.nerf import SigmaActivation
 
 PointSampler = Literal["hierarchical", "occupancy"]
 # dnerf's deformation head: "uniform" is torch's default Linear init (as the official D-NeRF code), so at the start
@@ -40,6 +41,9 @@ class FieldConfig:
     skips: tuple[int, ...] = spec((4,), lo=0, hi=15)   # the input joins the output of these layers (NeRF: 4)
     xyz_freqs: int = spec(10, lo=0, hi=16)       # ignored by nerf5d_nope (raw xyz)
     dir_freqs: int = spec(4, lo=0, hi=16)        # ignored by nerf3d / nerf5d_nope
+    # the NeRF kinds' density activation: relu (NeRF's) or softplus (mip-NeRF's; never a zero gradient, so a field
+    # cannot die to an empty scene); the planes kinds keep their truncated exp
+    sigma_activation: SigmaActivation = "relu"
     time_freqs: int | None = spec(None, lo=0, hi=16)    # tnerf: PE(t) into the trunk; dnerf: PE(t) of the deformation
     deform_depth: int | None = spec(None, lo=1, hi=16)  # dnerf: the deformation MLP
     deform_width: int | None = spec(None, lo=4, hi=2048)

@@ -99,7 +99,7 @@ class FieldKind:
         return out
 
 
-_MLP = {"depth": "depth", "width": "width", "skips": "skips"}
+_MLP = {"depth": "depth", "width": "width", "skips": "skips", "sigma_activation": "sigma_activation"}   # NeRF kinds
 _RELU = ("inplace_relu",)
 _DEFORM = {k: k for k in ("time_freqs", "deform_depth", "deform_width", "deform_skips", "deform_xyz_freqs",
                           "deform_l1", "deform_head_init")}

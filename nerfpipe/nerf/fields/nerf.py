@@ -27,6 +27,16 @@ def flatten_points(name: str, x: torch.Tensor, dim: int, n: int | None = None) -
     return flat.float()
 
 
+def encode_directions(encoder: nn.Module, d: torch.Tensor | None, n: int) -> torch.Tensor:
+    """``encoder`` (PE) of the unit view directions d (n, 3), in fp32 whatever the autocast; the error a field that
+    uses view directions raises when it gets none."""
+    if d is None:
+        raise ValueError("this field uses view directions (uses_directions=True) but got d=None")
+    d = flatten_points("d", d, 3, n)
+    with fp32_region(d), phase("encode"):
+        return encoder(d)
+
+
 class NeRFField(nn.Module):
     """PE(x) [+ PE(t)] -> ``depth`` x ``width`` ReLU trunk with ``skips`` (the input joins the output of those
     layers, as nerf-pytorch) -> sigma head and a feature layer; [feature, PE(d)] -> width//2 ReLU -> 3 -> sigmoid.
@@ -89,12 +99,7 @@ class NeRFField(nn.Module):
 
     def colour(self, h: torch.Tensor, d: torch.Tensor | None) -> torch.Tensor:
         """rgb (N, 3) in [0, 1], fp32, of trunk outputs h (N, width) seen along unit directions d (N, 3)."""
-        if self.dir_enc is not None:
-            if d is None:
-                raise ValueError("this field uses view directions (uses_directions=True) but got d=None")
-            d = flatten_points("d", d, 3, h.shape[0])
-            with fp32_region(d), phase("encode"):
-                enc_d = self.dir_enc(d)
+        enc_d = encode_directions(self.dir_enc, d, h.shape[0]) if self.dir_enc is not None else None
         with phase("mlp"):
             feat = self.feature(h)
             if self.dir_enc is not None:

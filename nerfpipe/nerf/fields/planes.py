@@ -19,7 +19,7 @@ from torch.nn import functional as F
 from nerfpipe.core.profiling import phase
 from nerfpipe.nerf.checks import check_tensor
 from nerfpipe.nerf.encoding import REFERENCE_BASE, PositionalEncoding
-from nerfpipe.nerf.fields.nerf import flatten_points, fp32_region
+from nerfpipe.nerf.fields.nerf import encode_directions, flatten_points, fp32_region
 from nerfpipe.nerf.mlp import MLP
 
 PLANE_AXES = ((0, 1), (0, 2), (1, 2))   # xy, xz, yz
@@ -77,11 +77,7 @@ class PlaneDecoder(nn.Module):
 
     def colour(self, geometry: torch.Tensor, d: torch.Tensor | None) -> torch.Tensor:
         """rgb (N, 3) in [0, 1], fp32, of geometry features (N, GEOMETRY_FEATURES) seen along unit directions d."""
-        if d is None:
-            raise ValueError("this field uses view directions (uses_directions=True) but got d=None")
-        d = flatten_points("d", d, 3, geometry.shape[0])
-        with fp32_region(d), phase("encode"):
-            enc_d = self.dir_enc(d)
+        enc_d = encode_directions(self.dir_enc, d, geometry.shape[0])
         with phase("mlp"):
             return torch.sigmoid(self.colour_net(torch.cat([geometry, enc_d.to(geometry.dtype)], dim=-1)).float())
 

@@ -33,33 +33,25 @@ def _pad(x: torch.Tensor | None, rows: int) -> torch.Tensor | None:
     return torch.cat([x, x.new_zeros((rows - x.shape[0], *x.shape[1:]))])
 
 
-def _call(field, x: torch.Tensor, d: torch.Tensor | None, t: torch.Tensor | None, pad: bool):
-    n = x.shape[0]
-    rows = padded_rows(n) if pad else n
-    rgb, sigma = field(_pad(x, rows), _pad(d, rows), _pad(t, rows))
-    return None if rgb is None else rgb[:n], sigma[:n]
-
-
-def query_rows(fn, *inputs: torch.Tensor | None, pad: bool = True) -> tuple[torch.Tensor, ...]:
-    """``fn(*inputs) -> tuple of (rows, ...) tensors`` without autograd, over the rows of the inputs in slices of at
-    most ``MAX_QUERY_ROWS``, each call padded to its bucket; the outputs concatenated."""
+def _padded_call(fn, inputs: tuple[torch.Tensor | None, ...], pad: bool) -> tuple[torch.Tensor | None, ...]:
+    """``fn(*inputs)`` with the rows padded to their bucket; the outputs (None passes through) cut back."""
     n = inputs[0].shape[0]
-    outs = []
-    for i in range(0, n, MAX_QUERY_ROWS):
-        m = min(n - i, MAX_QUERY_ROWS)
-        rows = padded_rows(m) if pad else m
-        res = fn(*(_pad(None if v is None else v[i:i + m], rows) for v in inputs))
-        outs.append([r[:m] for r in res])
-    return tuple(torch.cat(parts) for parts in zip(*outs))
+    rows = padded_rows(n) if pad else n
+    return tuple(None if r is None else r[:n] for r in fn(*(_pad(v, rows) for v in inputs)))
+
+
+def query_rows(fn, *inputs: torch.Tensor | None, pad: bool = True) -> tuple[torch.Tensor | None, ...]:
+    """``fn(*inputs) -> tuple of (rows, ...) tensors (or None)``, each call padded to its bucket; without autograd
+    over the rows in slices of at most ``MAX_QUERY_ROWS``, the outputs concatenated."""
+    n = inputs[0].shape[0]
+    if torch.is_grad_enabled() or n <= MAX_QUERY_ROWS:
+        return _padded_call(fn, inputs, pad)
+    parts = [_padded_call(fn, tuple(None if v is None else v[i:i + MAX_QUERY_ROWS] for v in inputs), pad)
+             for i in range(0, n, MAX_QUERY_ROWS)]
+    return tuple(None if p[0] is None else torch.cat(p) for p in zip(*parts))
 
 
 def query_field(field, x: torch.Tensor, d: torch.Tensor | None, t: torch.Tensor | None, *, pad: bool = True):
-    """``field(x, d, t)`` -> (rgb | None, sigma) for the rows of ``x``; ``pad``: each call's rows padded to their
-    bucket (bench/levers.py measures what that buys). Without autograd, in slices of at most ``MAX_QUERY_ROWS`` rows."""
-    n = x.shape[0]
-    if torch.is_grad_enabled() or n <= MAX_QUERY_ROWS:
-        return _call(field, x, d, t, pad)
-    parts = [_call(field, x[i:i + MAX_QUERY_ROWS], None if d is None else d[i:i + MAX_QUERY_ROWS],
-                   None if t is None else t[i:i + MAX_QUERY_ROWS], pad) for i in range(0, n, MAX_QUERY_ROWS)]
-    rgb = None if parts[0][0] is None else torch.cat([p[0] for p in parts])
-    return rgb, torch.cat([p[1] for p in parts])
+    """``field(x, d, t)`` -> (rgb | None, sigma) for the rows of ``x`` through :func:`query_rows`; ``pad``: each
+    call's rows padded to their bucket (bench/levers.py measures what that buys)."""
+    return query_rows(field, x, d, t, pad=pad)
