@@ -2,7 +2,8 @@
 # the keys it reads, so editing a knob reruns just its dependents. Every knob that shapes a result is here: a stage
 # refuses to run on a code default (docs/CONVENTIONS.md). `seeds` lists are expanded by dvc.yaml's `matrix`.
 # Budgets (steps, rays, image size) are sized for the report's claims to be testable
-# (docs/results/dynamic-defaults.md, docs/results/budget.md): `dvc repro` takes 19 minutes on 2 Zen 5 cores in bf16.
+# (docs/results/dynamic-defaults.md, docs/results/budget.md): `dvc repro` takes 19 minutes on 2 Zen 5 cores in bf16,
+# 30 in fp32 on their AVX2 kernels (about 31 estimated on 2 AMX cores, 45 on 2 AVX2-only cores).
 
 data:
   image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
@@ -158,8 +159,8 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     chunk: 8192
   delta:
     model: dnerf            # a pretrained D-NeRF: its deformation dx marks the moving region
-    mask: occupancy_above_floor   # the best of `variants` by IoU over both pretrained seeds' models: 0.630 / 0.676
-                            # (occupancy 0.636 / 0.568, colour 0.249 / 0.245, report 0.079 / 0.029; bench/mask_seeds.py)
+    mask: occupancy_above_floor   # the best of `variants` by IoU over both pretrained seeds' models: 0.680 / 0.624
+                            # (occupancy 0.681 / 0.592, colour 0.257 / 0.250, report 0.077 / 0.029; bench/mask_seeds.py)
     variants: [report, render, render_after_t0, render_per_frame, occupancy, occupancy_on_hits, occupancy_above_floor,
                colour, colour_deviation]   # each scored against the true motion
     n_samples: 16           # equally spaced points per ray (over the scene box); 64 costs 4x the time

@@ -3,7 +3,8 @@ a fixed subset of the test views at regular steps, then on every test view at th
 
     python -m bench.time_to_psnr lego                 # nerf_synthetic/lego, nerf5d, scored on its 200 test views
     python -m bench.time_to_psnr dnerf_lego tnerf     # dnerf/lego (val frames as test), T-NeRF
-    python -m bench.time_to_psnr dnerf_lego dnerf     # ... D-NeRF
+    python -m bench.time_to_psnr dnerf_lego dnerf     # ... D-NeRF (also dnerf_mutant, dnerf_jumpingjacks,
+                                                      # dnerf_bouncingballs, on their test frames)
     python -m bench.time_to_psnr lego planes --set 'train_static.variants.planes.plane_resolutions=[64,128,256]'
                                                       # the feature-plane field, planes sized for 400 px
     [--minutes 20 | --steps N] [--probe-views 8] [--evals 20] [--resolution 400]
@@ -15,7 +16,7 @@ The field and training knobs are the default params.yaml's (train_static / pretr
 is set so that training takes about --minutes, so the learning rate decays over the whole budget: from a probe run's
 step time between steps 200 and 600 (once the occupancy grid has pruned empty space the step is 2-3x faster than at
 the start), or exactly --steps where the step time keeps falling later (D-NeRF: 64 ms there, 33 ms over a whole
-run). Prints minutes to 20 / 25 / 28 dB on the probe views, PSNR / SSIM on all test views at the end and seconds to
+run). Prints minutes to 20 / 25 / 28 / 30 dB on the probe views, PSNR / SSIM on all test views at the end and seconds to
 render one view, and PSNR on as many training views as probe views (fit against generalisation). Asserts nothing.
 """
 from __future__ import annotations
@@ -45,8 +46,11 @@ from nerfpipe.training.trainer import StepContext, train_nerf
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
 SCENES = {"lego": ("nerf_synthetic/lego", "static", "test", ("nerf5d", "planes")),
-          "dnerf_lego": ("dnerf/lego", "dynamic", "val", ("tnerf", "dnerf"))}
-LEVELS = (20.0, 25.0, 28.0)
+          # dnerf/lego on its val frames, like every dnerf/lego result in the README; the others on their test frames
+          "dnerf_lego": ("dnerf/lego", "dynamic", "val", ("tnerf", "dnerf")),
+          **{f"dnerf_{name}": (f"dnerf/{name}", "dynamic", "test", ("tnerf", "dnerf"))
+             for name in ("mutant", "jumpingjacks", "bouncingballs")}}
+LEVELS = (20.0, 25.0, 28.0, 30.0)
 
 
 class ProbeEval:
@@ -164,10 +168,10 @@ def machine_label(r: dict) -> str:
 def markdown_table(rows: list[dict]) -> str:
     def minutes(v: float) -> str:
         return "not reached" if math.isnan(v) else f"{v:.1f}"
-    lines = ["| scene, model | steps (ms/step) | min to 20 / 25 / 28 dB | PSNR / SSIM at the end (minutes) "
+    lines = ["| scene, model | steps (ms/step) | min to " + " / ".join(f"{v:g}" for v in LEVELS) + " dB | PSNR / SSIM at the end (minutes) "
              "| test views | s per view | peak RSS | CPU, precision |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        reach = " / ".join(minutes(r[f"minutes_to_{int(level)}db"]) for level in LEVELS)
+        reach = " / ".join(minutes(r.get(f"minutes_to_{int(level)}db", math.nan)) for level in LEVELS)
         edits = ", ".join(f"{k.rsplit('.', 1)[-1]} {format(v, 'g') if isinstance(v, float) else v}"
                           for k, v in r.get("overrides", {}).items())
         edits = ", ".join(filter(None, [edits, f"seed {r['seed']}" if r.get("seed", 0) else ""]))
