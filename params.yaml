@@ -140,6 +140,15 @@ pretrain:
     # (not in the default budget: on the bucket scene, 3000 steps, seed 0, 17.1 dB moving pixels against dnerf's 17.5)
     # dnerf_zero_t4: {field: dnerf, time_freqs: 4, deform_depth: 4, deform_width: 64, deform_skips: [],
     #                 deform_xyz_freqs: 10, deform_l1: 0.0, deform_head_init: zero}
+    # beyond the report: space-time feature planes (docs/results/spacetime-fields.md). On this scene both reconstruct
+    # the moving part ~2 dB better than tnerf / dnerf (20.1-20.7 dB, seeds 0 / 1) in 1.2-1.4x their time; neither
+    # sampler helps them (bench/fast_samplers.py). Right-sized here: kplanes plane_resolutions [8, 16, 32]
+    # kplanes: {field: kplanes, plane_resolutions: [16, 32, 64], plane_channels: 16, time_resolution: 25, depth: 2,
+    #           width: 64, skips: [], tv_weight: 1.0e-4, time_smooth_weight: 1.0e-3, time_l1_weight: 1.0e-4,
+    #           lr_scale: 2.5}
+    # planes_deform: {field: planes_deform, plane_resolutions: [16, 32, 64], plane_channels: 16, time_resolution: 25,
+    #                 deform_plane_resolutions: [16, 32], deform_depth: 1, deform_width: 64, depth: 2, width: 64,
+    #                 skips: [], tv_weight: 1.0e-4, time_smooth_weight: 1.0e-3, time_l1_weight: 1.0e-4, lr_scale: 2.5}
 
 eval_pretrain:
   precision: auto

@@ -13,18 +13,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
-from nerfpipe.pipeline.workspace import copy_workspace
+from bench.in_copy import prepare, repro
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
+
+
 def profile(name: str, args) -> tuple[dict, list[str]]:
     field = dict(depth=args.depth, width=args.width, skips=[], xyz_freqs=10, dir_freqs=4,
                  n_coarse=args.n_coarse, n_fine=0 if args.sampler == "occupancy" else args.n_fine,
@@ -79,22 +76,21 @@ def main() -> None:
     if not SHARED.is_dir():
         raise SystemExit(f"real datasets not found at {SHARED}")
     overrides, targets = profile(args.profile, args)
-    work = Path(args.workdir or tempfile.mkdtemp(prefix=f"nerfpipe_{args.profile}_")) / "repo"
-    copy_workspace(REPO, work)
-    params = yaml.safe_load((work / "params.yaml").read_text())
-    for key, value in overrides.items():
-        node = params
-        *parents, leaf = key.split(".")
-        for p in parents:
-            node = node[p]
-        # sections are edited key by key; member lists (variants, candidates) are replaced whole
-        merge = isinstance(value, dict) and isinstance(node.get(leaf), dict) and leaf not in ("variants", "candidates")
-        node[leaf] = {**node[leaf], **value} if merge else value
-    (work / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
-           "PYTHONPATH": str(work), "DVC_NO_ANALYTICS": "1"}
+
+    def edit(params: dict) -> None:
+        for key, value in overrides.items():
+            node = params
+            *parents, leaf = key.split(".")
+            for p in parents:
+                node = node[p]
+            # sections are edited key by key; member lists (variants, candidates) are replaced whole
+            merge = (isinstance(value, dict) and isinstance(node.get(leaf), dict)
+                     and leaf not in ("variants", "candidates"))
+            node[leaf] = {**node[leaf], **value} if merge else value
+
+    work = prepare(args.workdir, args.profile, edit)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "dvc", "repro", *targets], cwd=work, env=env, check=True)
+    repro(work, *targets)
     wall = time.perf_counter() - t0
     stage = {"lego": "static", "dnerf_lego": "pretrain", "dnerf_lego_finetune": "finetune"}[args.profile]
     out = {p.stem: json.loads(p.read_text()) for p in sorted((work / "metrics" / stage).glob("*.json"))}
