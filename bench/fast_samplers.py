@@ -66,12 +66,12 @@ def named(m: dict) -> dict:
 
 
 def verdict_rows(metrics: Path, moving_floor_db: float) -> list[dict]:
+    runs = {group: pd.DataFrame([named(read_json(p)) for p in sorted((metrics / group).glob("*.json"))])
+            for group in ("pretrain", "finetune")}
     rows = []
     for claim in CLAIMS.values():
-        checks = [renamed(c) for c in claim.checks if c.group in ("pretrain", "finetune")]
-        for check in checks:
-            runs = pd.DataFrame([named(read_json(p)) for p in sorted((metrics / check.group).glob("*.json"))])
-            j = judge(check, runs, moving_floor_db)
+        for check in (renamed(c) for c in claim.checks if c.group in runs):
+            j = judge(check, runs[check.group], moving_floor_db)
             diff = fmt(j.differences[0][1], check.metric) if j.differences else ""
             rows.append({"claim": claim.key, "check": check.label, "a": getattr(check, "a", ""),
                          "b": getattr(check, "b", ""), "metric": check.metric, "verdict": j.verdict,
