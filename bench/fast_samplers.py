@@ -24,7 +24,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from bench.in_copy import REPO, prepare, repro
+from bench.in_copy import REPO, prepare, repro, set_key
 from bench.pipeline_time import machine_record
 from nerfpipe.core.files import read_json
 from nerfpipe.evaluation.claims import CLAIMS, Chain, Check, Worst, judge
@@ -81,11 +81,7 @@ def verdict_rows(metrics: Path, moving_floor_db: float) -> list[dict]:
 
 def edit_params(params: dict) -> None:
     for key, value in EDITS.items():
-        node = params
-        *parents, leaf = key.split(".")
-        for p in parents:
-            node = node[p]
-        node[leaf] = value
+        set_key(params, key, value)
 
 
 def main() -> None:

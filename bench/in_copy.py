@@ -26,6 +26,15 @@ def prepare(workdir: str | None, prefix: str, edit: Callable[[dict], None]) -> P
     return work
 
 
+def set_key(params: dict, key: str, value, merge: bool = False) -> None:
+    """Set the dotted ``key`` of ``params`` to ``value``; ``merge``: a mapping updates the section key by key."""
+    *parents, leaf = key.split(".")
+    node = params
+    for part in parents:
+        node = node[part]
+    node[leaf] = {**node[leaf], **value} if merge and isinstance(value, dict) and isinstance(node.get(leaf), dict) else value
+
+
 def repro(work: Path, *targets: str) -> None:
     """``check_params`` (it names a bad key before DVC's own parsing can fail on it), then ``dvc repro targets``."""
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",

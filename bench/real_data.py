@@ -16,7 +16,7 @@ import os
 import time
 from pathlib import Path
 
-from bench.in_copy import prepare, repro
+from bench.in_copy import prepare, repro, set_key
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("NERFPIPE_SHARED", REPO.parent / "shared")) / "datasets"
@@ -79,14 +79,8 @@ def main() -> None:
 
     def edit(params: dict) -> None:
         for key, value in overrides.items():
-            node = params
-            *parents, leaf = key.split(".")
-            for p in parents:
-                node = node[p]
             # sections are edited key by key; member lists (variants, candidates) are replaced whole
-            merge = (isinstance(value, dict) and isinstance(node.get(leaf), dict)
-                     and leaf not in ("variants", "candidates"))
-            node[leaf] = {**node[leaf], **value} if merge else value
+            set_key(params, key, value, merge=key.rsplit(".", 1)[-1] not in ("variants", "candidates"))
 
     work = prepare(args.workdir, args.profile, edit)
     t0 = time.perf_counter()
