@@ -32,7 +32,8 @@ def set_key(params: dict, key: str, value, merge: bool = False) -> None:
     node = params
     for part in parents:
         node = node[part]
-    node[leaf] = {**node[leaf], **value} if merge and isinstance(value, dict) and isinstance(node.get(leaf), dict) else value
+    merge = merge and isinstance(value, dict) and isinstance(node.get(leaf), dict)
+    node[leaf] = {**node[leaf], **value} if merge else value
 
 
 def repro(work: Path, *targets: str) -> None:
