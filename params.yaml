@@ -65,6 +65,8 @@ nerf:                       # shared by both NeRF training groups (train_static,
     log_every: 25
     eval_views: 2
     chunk: 8192
+    background: scene       # scene | random: each training ray on a random colour (its target recomposited from the
+                            # alpha), so a mostly-white scene cannot settle into white fog (dnerf/jumpingjacks)
     one_time_per_batch: false   # true: every batch from one frame, as the official D-NeRF code does (dynamic only)
     time_curriculum: 0      # dynamic only: for this many steps draw from the first step/time_curriculum of the frames
     grid_update_every: 32   # occupancy: re-estimate the grid every 32 steps (16k rays between updates)
@@ -146,6 +148,8 @@ pretrain:
     # kplanes: {field: kplanes, plane_resolutions: [16, 32, 64], plane_channels: 16, time_resolution: 25, depth: 2,
     #           width: 64, skips: [], tv_weight: 1.0e-4, time_smooth_weight: 1.0e-3, time_l1_weight: 1.0e-4,
     #           lr_scale: 2.5}
+    # On the 400 px D-NeRF scenes: plane_resolutions [64, 128, 256], time_resolution 13, time_smooth_weight 0.1, with
+    # pretrain.train.background: random (on scene, jumpingjacks' white fog never clears; spacetime-fields.md)
     # planes_deform: {field: planes_deform, plane_resolutions: [16, 32, 64], plane_channels: 16, time_resolution: 25,
     #                 deform_plane_resolutions: [16, 32], deform_depth: 1, deform_width: 64, depth: 2, width: 64,
     #                 skips: [], tv_weight: 1.0e-4, time_smooth_weight: 1.0e-3, time_l1_weight: 1.0e-4, lr_scale: 2.5}

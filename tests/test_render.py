@@ -14,6 +14,7 @@ from nerfpipe.nerf.render import (
     stratified_samples,
     volume_render,
 )
+from nerfpipe.nerf.render.volume import on_background, recomposite
 from tests.conftest import RecordingField
 
 
@@ -71,6 +72,50 @@ def test_white_background_adds_one_minus_acc():
     assert (black["acc"] < 0.999).all()
     torch.testing.assert_close(white["rgb"], black["rgb"] + (1 - black["acc"])[:, None])
     torch.testing.assert_close(white["weights"], black["weights"])
+
+
+def test_recomposite_puts_a_pixel_on_another_background_by_hand():
+    # colour (0.2, 0.4, 0.6) at opacity 0.5: on white (0.6, 0.7, 0.8), on black (0.1, 0.2, 0.3); on green (0, 1, 0)
+    # it is (0.1, 0.2 + 0.5, 0.3)
+    alpha, green = torch.tensor([0.5]), torch.tensor([[0.0, 1.0, 0.0]])
+    expected = [0.1, 0.7, 0.3]
+    on_white = recomposite(torch.tensor([[0.6, 0.7, 0.8]]), alpha, white_background=True, background=green)
+    on_black = recomposite(torch.tensor([[0.1, 0.2, 0.3]]), alpha, white_background=False, background=green)
+    assert on_white[0].tolist() == pytest.approx(expected, abs=1e-6)
+    assert on_black[0].tolist() == pytest.approx(expected, abs=1e-6)
+    with pytest.raises(ValueError, match="alpha has shape"):
+        recomposite(torch.ones(2, 3), torch.ones(3), white_background=True, background=torch.ones(2, 3))
+
+
+def test_on_background_adds_the_colour_where_the_ray_is_clear():
+    rendered = {"rgb": torch.tensor([[0.1, 0.1, 0.1]]), "acc": torch.tensor([0.25])}
+    out = on_background(rendered, torch.tensor([[1.0, 0.0, 0.0]]))
+    assert out["rgb"][0].tolist() == pytest.approx([0.1 + 0.75, 0.1, 0.1], abs=1e-6)
+    assert out["acc"] is rendered["acc"]
+
+
+def test_white_fog_gets_no_density_gradient_on_white_but_does_on_a_random_background():
+    # the trap of a mostly-white scene (dnerf/jumpingjacks): white colour everywhere makes any density render white,
+    # so nothing pushes the fog away; on a random background the fog shows and its density gets a gradient
+    t = torch.linspace(2.0, 6.0, 16)[None].repeat(4, 1)
+    rays_d = torch.tensor([[0.0, 0.0, -1.0]]).repeat(4, 1)
+    rgb = torch.ones(4, 16, 3)
+    target_white = torch.ones(4, 3)                      # background pixels on white
+    grads = {}
+    for name in ("white", "random"):
+        fog = torch.full((4, 15), 0.3, requires_grad=True)
+        sigma = torch.cat([fog, torch.zeros(4, 1)], dim=1)    # the last interval is endless: keep it empty
+        if name == "white":
+            pred, target = volume_render(sigma, rgb, t, rays_d, white_background=True)["rgb"], target_white
+        else:
+            background = torch.rand(4, 3, generator=torch.Generator().manual_seed(0))
+            out = on_background(volume_render(sigma, rgb, t, rays_d, white_background=False), background)
+            pred = out["rgb"]
+            target = recomposite(target_white, torch.zeros(4), white_background=True, background=background)
+        torch.mean((pred - target) ** 2).backward()
+        grads[name] = fog.grad.abs().max().item()
+    assert grads["white"] < 1e-7
+    assert grads["random"] > 1e-3
 
 
 def test_weights_hand_computed_two_samples():

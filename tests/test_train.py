@@ -175,6 +175,25 @@ def test_same_params_and_seed_give_the_same_numbers(tiny_static_scene, tiny_dyna
         assert all(torch.equal(first, _params(tmp_path / f"{k}_{r}")) for r in (1, 2))
 
 
+def test_random_background_trains_on_recomposited_targets_and_resumes_to_the_same_weights(
+        tiny_static_scene, tmp_path, monkeypatch):
+    train, val = _data(tiny_static_scene)
+    assert (train.alpha < 1).any()                # the scene has clear pixels whose target the background changes
+    field = FieldConfig(field="nerf5d", **TINY)
+    cfg = NeRFTrainConfig(steps=12, batch_rays=64, precision="fp32", eval_every=100, checkpoint_every=4,
+                          background="random")
+    full = train_nerf(field, cfg, train, val, tmp_path / "full", seed=0, device=CPU, progress=False)
+    scene = train_nerf(field, NeRFTrainConfig(**{**cfg.__dict__, "background": "scene"}), train, val,
+                       tmp_path / "scene", seed=0, device=CPU, progress=False)
+    assert not torch.equal(_params(tmp_path / "full"), _params(tmp_path / "scene"))
+    assert math.isfinite(full.final_val_psnr) and math.isfinite(scene.final_val_psnr)
+    _killed_at(field, cfg, train, val, tmp_path / "killed", tmp_path / "ckpt", monkeypatch, 6)
+    resumed = train_nerf(field, cfg, train, val, tmp_path / "killed", seed=0, device=CPU,
+                         resume_dir=tmp_path / "ckpt", progress=False)
+    assert 0 < resumed.resumed_from < cfg.steps
+    assert torch.equal(_params(tmp_path / "killed"), _params(tmp_path / "full"))   # the background draws resumed too
+
+
 def test_pixel_sampler_modes(tiny_dynamic_scene):
     data = load_scene(tiny_dynamic_scene, "train")
     bank = RayBank.from_scene(data, CPU)

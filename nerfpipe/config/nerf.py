@@ -21,6 +21,9 @@ AUTO = "auto"    # a member `{model: auto}` trains the capacity stage's choice f
 # hierarchical's stratified coarse samples: "linspace" is nerf-pytorch / D-NeRF (bins centred on
 # linspace(near, far, N), half-width end bins when perturbed); "equal" is N equal bins with a sample in each.
 StratifiedBins = Literal["linspace", "equal"]
+# the background a training ray is composited on: the scene's (white or black, as its images) or a random colour per
+# ray (instant-ngp, K-Planes), which makes empty space transparent rather than a background-coloured fog
+TrainBackground = Literal["scene", "random"]
 
 
 def _check_skips(skips: tuple[int, ...], depth: int, key_path: str) -> None:
@@ -125,6 +128,7 @@ class NeRFTrainConfig:
     eval_views: int = spec(2, lo=1, hi=1000)
     checkpoint_every: int = spec(250, lo=1)
     chunk: int = spec(8192, lo=64, hi=1 << 22)    # rays per chunk when rendering whole images
+    background: TrainBackground = "scene"
     one_time_per_batch: bool = False              # dynamic only: all rays of a batch from one frame (official D-NeRF)
     # dynamic only: for this many steps, batches come from the first step / time_curriculum of the frames in time
     # order (at least 3), as the official D-NeRF code's precrop_iters_time; 0: off

@@ -33,7 +33,8 @@ class RayBank:
     frame-major, row-major order (pixel p is frame p // (H*W), row (p % (H*W)) // W, column p % W)."""
     rays_o: torch.Tensor    # (P, 3)
     rays_d: torch.Tensor    # (P, 3)
-    rgb: torch.Tensor       # (P, 3)
+    rgb: torch.Tensor       # (P, 3) on the scene's background
+    alpha: torch.Tensor     # (P,) opacity of the pixel (1 where the images had no alpha channel)
     frame: torch.Tensor     # (P,) long
     times: torch.Tensor | None  # (P, 1)
     n_frames: int
@@ -54,7 +55,8 @@ class RayBank:
         if data.times is not None:
             times = torch.from_numpy(np.asarray(data.times, np.float32)).to(device).repeat_interleave(h * w)[:, None]
         rgb = torch.from_numpy(data.images).to(device).reshape(-1, 3)
-        return cls(o.reshape(-1, 3), d.reshape(-1, 3), rgb, frame, times, n, h, w)
+        alpha = torch.from_numpy(data.alpha).to(device).reshape(-1)
+        return cls(o.reshape(-1, 3), d.reshape(-1, 3), rgb, alpha, frame, times, n, h, w)
 
 
 class PixelSampler:

@@ -32,6 +32,7 @@ from nerfpipe.data.models import MODEL_FILE, SUMMARY_FILE, config_to_dict, load_
 from nerfpipe.image import metrics
 from nerfpipe.nerf.model import NeRFModel, SpeedOptions, build_model, render_views
 from nerfpipe.nerf.pixel_samplers import OneFrameSampler, PixelSampler, RayBank, TimeCurriculumSampler
+from nerfpipe.nerf.render.volume import on_background, recomposite
 from nerfpipe.training.checkpoints import ResumeStore
 from nerfpipe.training.logs import RunLog
 from nerfpipe.training.state import TrainState
@@ -135,6 +136,10 @@ class NeRFTrainer:
         self.seed, self.device, self.hooks, self.lr_param = seed, device, tuple(hooks), lr_param
         self.generator = seed_everything(seed)                      # pixel draws (CPU) and, via the global seed, init
         self.render_gen = torch.Generator(device=device).manual_seed(seed + 1)   # point jitter and grid updates
+        # background colours (background: random) from their own stream, so the scene background's draws stay as
+        # they were
+        self.background_gen = (torch.Generator(device=device).manual_seed(seed + 2)
+                               if train_cfg.background == "random" else None)
         if init_from is not None:
             self.model, start = load_model(init_from, device, speed)
             if self.model.cfg != field_cfg:
@@ -174,7 +179,10 @@ class NeRFTrainer:
         return {"model": self.model, "optimizer": self.optimizer, "scheduler": self.scheduler}
 
     def _generators(self) -> dict[str, torch.Generator]:
-        return {"pixels": self.generator, "render": self.render_gen}
+        generators = {"pixels": self.generator, "render": self.render_gen}
+        if self.background_gen is not None:
+            generators["background"] = self.background_gen
+        return generators
 
     def resume(self, store: ResumeStore | None) -> None:
         """Continue from the newest good checkpoint of ``store``, if any (the run's fingerprint must match)."""
@@ -208,9 +216,14 @@ class NeRFTrainer:
             bank = self.bank
             rays_o, rays_d, target = bank.rays_o[idx], bank.rays_d[idx], bank.rgb[idx]
             times = None if bank.times is None else bank.times[idx]
+        white = self.train_data.white_background
         out = model.render_rays(rays_o, rays_d, near=self.train_data.near, far=self.train_data.far, times=times,
-                                perturb=True, white_background=self.train_data.white_background,
+                                perturb=True, white_background=white and self.background_gen is None,
                                 precision=cfg.precision, generator=self.render_gen)
+        if self.background_gen is not None:
+            background = torch.rand(target.shape, generator=self.background_gen, device=target.device)
+            target = recomposite(target, bank.alpha[idx], white_background=white, background=background)
+            out = {k: None if v is None else on_background(v, background) for k, v in out.items()}
         loss = torch.mean((out["coarse"]["rgb"] - target) ** 2)
         last = out["coarse"]
         if out["fine"] is not None:

@@ -64,3 +64,22 @@ def volume_render(sigma: torch.Tensor, rgb: torch.Tensor, t: torch.Tensor, rays_
     if white_background:
         rgb_map = rgb_map + (1.0 - acc[..., None])
     return {"rgb": rgb_map, "depth": depth, "acc": acc, "weights": weights}
+
+
+def recomposite(rgb: torch.Tensor, alpha: torch.Tensor, *, white_background: bool,
+                background: torch.Tensor) -> torch.Tensor:
+    """Pixels ``rgb`` (R, 3) composited on white (``white_background``) or black, with opacity ``alpha`` (R,), put
+    on ``background`` (R, 3) instead: ``c*a + (1 - a) * background``."""
+    check_tensor("rgb", rgb, ndim=2, last_dim=3)
+    check_same_shape("background", background, "rgb", rgb)
+    if alpha.shape != rgb.shape[:1]:
+        raise ValueError(f"alpha has shape {tuple(alpha.shape)}; expected ({rgb.shape[0]},) for rgb {tuple(rgb.shape)}")
+    clear = (1.0 - alpha)[:, None]
+    premultiplied = rgb - clear if white_background else rgb
+    return premultiplied + clear * background
+
+
+def on_background(rendered: dict[str, torch.Tensor], background: torch.Tensor) -> dict[str, torch.Tensor]:
+    """A :func:`volume_render` result composited on black, with ``background`` (R, 3) added where it is clear."""
+    check_same_shape("background", background, "rgb", rendered["rgb"])
+    return {**rendered, "rgb": rendered["rgb"] + (1.0 - rendered["acc"])[:, None] * background}
