@@ -482,8 +482,10 @@ stages:
           cache: false
 
   # ------------------------------------------------------------------ report Secs. 5-6: guided fine-tuning
-  weightmap_mse:
-    cmd: python -m stages.weightmap_mse --seed ${finetune.start_seed}
+  weightmap_mse:                # one map per pretrained start of the fine-tuning runs
+    matrix:
+      seed: ${finetune.start_seeds}
+    cmd: python -m stages.weightmap_mse --seed ${item.seed}
     params:
       - weightmaps.mse
       - data.dynamic.resolution
@@ -511,16 +513,18 @@ stages:
       - nerfpipe/reporting/style.py
       - nerfpipe/reporting/weightmaps.py
       - data/scenes/dynamic
-      - runs/pretrain/${weightmaps.mse.model}-${finetune.start_seed}
+      - runs/pretrain/${weightmaps.mse.model}-${item.seed}
       - data/params.ok
     outs:
-      - runs/weightmaps/mse-${finetune.start_seed}
+      - runs/weightmaps/mse-${item.seed}
     plots:
-      - reports/figures/weightmaps/mse-${finetune.start_seed}.png:
+      - reports/figures/weightmaps/mse-${item.seed}.png:
           cache: false
 
   weightmap_delta:
-    cmd: python -m stages.weightmap_delta --seed ${finetune.start_seed}
+    matrix:
+      seed: ${finetune.start_seeds}
+    cmd: python -m stages.weightmap_delta --seed ${item.seed}
     params:
       - weightmaps.delta
       - data.dynamic.resolution
@@ -548,25 +552,25 @@ stages:
       - nerfpipe/reporting/style.py
       - nerfpipe/reporting/weightmaps.py
       - data/scenes/dynamic
-      - runs/pretrain/${weightmaps.delta.model}-${finetune.start_seed}
-      - runs/pretrain/${weightmaps.delta.colour_model}-${finetune.start_seed}
+      - runs/pretrain/${weightmaps.delta.model}-${item.seed}
+      - runs/pretrain/${weightmaps.delta.colour_model}-${item.seed}
       - data/params.ok
     outs:
-      - runs/weightmaps/delta-${finetune.start_seed}
+      - runs/weightmaps/delta-${item.seed}
     metrics:
-      - metrics/weightmaps/delta-${finetune.start_seed}.json:
+      - metrics/weightmaps/delta-${item.seed}.json:
           cache: false
     plots:
-      - reports/figures/weightmaps/delta-${finetune.start_seed}.png:
+      - reports/figures/weightmaps/delta-${item.seed}.png:
           cache: false
 
   finetune_uniform:
     matrix:
       model: ${finetune.uniform.models}
+      start: ${finetune.start_seeds}
       seed: ${finetune.seeds}
-    cmd: python -m stages.finetune --sampler uniform --model ${item.model} --seed ${item.seed}
+    cmd: python -m stages.finetune --sampler uniform --model ${item.model} --start-seed ${item.start} --seed ${item.seed}
     params:
-      - finetune.start_seed
       - finetune.train
       - finetune.eval_at
       - pretrain.train.steps
@@ -588,19 +592,19 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/training
       - data/scenes/dynamic
-      - runs/pretrain/${item.model}-${finetune.start_seed}
+      - runs/pretrain/${item.model}-${item.start}
       - data/params.ok
     outs:
-      - runs/finetune/${item.model}-uniform-${item.seed}
-      - logs/finetune/${item.model}-uniform-${item.seed}
+      - runs/finetune/${item.model}-uniform-from${item.start}-${item.seed}
+      - logs/finetune/${item.model}-uniform-from${item.start}-${item.seed}
 
   finetune_mse:
     matrix:
       model: ${finetune.mse.models}
+      start: ${finetune.start_seeds}
       seed: ${finetune.seeds}
-    cmd: python -m stages.finetune --sampler mse --model ${item.model} --seed ${item.seed}
+    cmd: python -m stages.finetune --sampler mse --model ${item.model} --start-seed ${item.start} --seed ${item.seed}
     params:
-      - finetune.start_seed
       - finetune.train
       - finetune.eval_at
       - finetune.mse.uniform_fraction
@@ -628,20 +632,20 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/training
       - data/scenes/dynamic
-      - runs/pretrain/${item.model}-${finetune.start_seed}
-      - runs/weightmaps/mse-${finetune.start_seed}/weights.npy
+      - runs/pretrain/${item.model}-${item.start}
+      - runs/weightmaps/mse-${item.start}/weights.npy
       - data/params.ok
     outs:
-      - runs/finetune/${item.model}-mse-${item.seed}
-      - logs/finetune/${item.model}-mse-${item.seed}
+      - runs/finetune/${item.model}-mse-from${item.start}-${item.seed}
+      - logs/finetune/${item.model}-mse-from${item.start}-${item.seed}
 
   finetune_delta:
     matrix:
       model: ${finetune.delta.models}
+      start: ${finetune.start_seeds}
       seed: ${finetune.seeds}
-    cmd: python -m stages.finetune --sampler delta --model ${item.model} --seed ${item.seed}
+    cmd: python -m stages.finetune --sampler delta --model ${item.model} --start-seed ${item.start} --seed ${item.seed}
     params:
-      - finetune.start_seed
       - finetune.train
       - finetune.eval_at
       - finetune.delta.mix
@@ -665,16 +669,17 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/training
       - data/scenes/dynamic
-      - runs/pretrain/${item.model}-${finetune.start_seed}
-      - runs/weightmaps/delta-${finetune.start_seed}/mask.npy
+      - runs/pretrain/${item.model}-${item.start}
+      - runs/weightmaps/delta-${item.start}/mask.npy
       - data/params.ok
     outs:
-      - runs/finetune/${item.model}-delta-${item.seed}
-      - logs/finetune/${item.model}-delta-${item.seed}
+      - runs/finetune/${item.model}-delta-from${item.start}-${item.seed}
+      - logs/finetune/${item.model}-delta-from${item.start}-${item.seed}
 
   eval_finetune:
     cmd: python -m stages.eval_finetune
     params:
+      - finetune.start_seeds
       - finetune.seeds
       - finetune.eval_at
       - finetune.uniform.models
@@ -712,8 +717,7 @@ stages:
       - nerfpipe/training/logs.py
       - data/scenes/dynamic
       - runs/finetune
-      - runs/weightmaps/mse-${finetune.start_seed}/info.json
-      - runs/weightmaps/delta-${finetune.start_seed}/info.json
+      - runs/weightmaps
       - data/params.ok
     metrics:
       - metrics/finetune:

@@ -126,7 +126,7 @@ eval_static:
   crop: 48                  # *_moving metrics: a 48 px square around the moving pixels (dynamic scenes)
 
 pretrain:
-  seeds: [0, 1]             # the T-NeRF / D-NeRF comparison; fine-tuning continues finetune.start_seed
+  seeds: [0, 1]             # the T-NeRF / D-NeRF comparison; fine-tuning continues finetune.start_seeds
   train:                    # over nerf.train (the report pretrained both "to 50k" steps)
     steps: 5000             # moving-pixel PSNR >= 18 dB on every seed (6000: 17.7-19.4; docs/results/budget.md)
     eval_every: 500
@@ -186,9 +186,11 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     chunk: 4096
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
-  seeds: [0, 1, 2, 3, 4]    # the runs' own seeds (pixel draws, point jitter): the sampler comparisons' pairs (3 seeds:
-                            # 2 of their 9 verdicts differed between CPU kinds, docs/results/cross-cpu.md)
-  start_seed: 0             # every run continues the pretrained run of this seed, whose weight maps guide it
+  start_seeds: [0, 1]       # the pretrained runs (pretrain.seeds) the runs continue, each guided by its own weight
+                            # maps: the comparisons sample the pretraining too (from one start, 5 seeds, a verdict
+                            # held in bf16 and not in fp32: docs/results/cross-cpu.md)
+  seeds: [0, 1, 2]          # each start's runs' own seeds (pixel draws, point jitter); a comparison pairs by start
+                            # and seed: 2 x 3 = 6 pairs
   eval_at: [1.02, 1.04, 1.06]  # multiples of pretrain.train.steps (100 / 200 / 300 steps on); the report's:
                                 # [2.0, 2.8, 3.8] (delta: 4.0)
   train:

@@ -1,5 +1,5 @@
 """Every moving-region mask variant of ``weightmaps.delta`` scored on the pretrained models of each seed, not only
-``finetune.start_seed``'s (which the pipeline's weightmap_delta stage scores): the default mask is chosen by its IoU
+``finetune.start_seeds``' (which the pipeline's weightmap_delta stages score): the default mask is chosen by its IoU
 over all of them. Needs the pretrained runs (``dvc repro pretrain``). Asserts nothing.
 
     python -m bench.mask_seeds [--seeds 0 1] [--json bench/results/mask_seeds.json]

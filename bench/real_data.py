@@ -47,6 +47,7 @@ def profile(name: str, args) -> tuple[dict, list[str]]:
         return ({**overrides, "pretrain.seeds": seeds,
                  # no model is `auto` here: one capacity candidate per group keeps the sizing stages out of the way
                  "capacity.static.candidates": {"default": {}}, "capacity.dynamic.candidates": {"default": {}}, "finetune.seeds": seeds,
+                 "finetune.start_seeds": [0],    # every run from the pretrained seed 0, as this profile did
                  "finetune.eval_at": args.eval_at,
                  "eval_finetune": {"precision": args.precision, "chunk": 8192, "max_views": args.max_views}},
                 ["eval_finetune"])

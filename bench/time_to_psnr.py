@@ -113,6 +113,18 @@ def yaml_value(raw: str):
 
 
 MEMBER_SECTIONS = ("train_static.variants", "pretrain.models")   # --set may add a member here (a YAML mapping)
+# a group's overlay holds only the keys it changes; --set may add any key of the section it overlays
+OVERLAY_BASES = {"train": "nerf.train", "defaults": "nerf.field"}
+
+
+def _overlay_base(params: dict, parts: list[str]) -> dict:
+    """The section that ``parts`` (a group's ``train`` / ``defaults``) overlays, or {} where it overlays none."""
+    if len(parts) != 2 or parts[0] == "nerf" or parts[1] not in OVERLAY_BASES:
+        return {}
+    node = params
+    for part in OVERLAY_BASES[parts[1]].split("."):
+        node = node.get(part, {}) if isinstance(node, dict) else {}
+    return node if isinstance(node, dict) else {}
 
 
 def apply_overrides(params: dict, assignments: list[str]) -> dict[str, object]:
@@ -125,10 +137,13 @@ def apply_overrides(params: dict, assignments: list[str]) -> dict[str, object]:
             raise SystemExit(f"--set {text!r}: expected KEY=VALUE, e.g. pretrain.train.lr=1e-3")
         node, parts = params, key.split(".")
         for depth, part in enumerate(parts):
-            new_member = depth == len(parts) - 1 and ".".join(parts[:-1]) in MEMBER_SECTIONS
-            if not isinstance(node, dict) or (part not in node and not new_member):
+            last = depth == len(parts) - 1
+            new_member = last and ".".join(parts[:-1]) in MEMBER_SECTIONS
+            base = _overlay_base(params, parts[:-1]) if last else {}
+            if not isinstance(node, dict) or (part not in node and not new_member and part not in base):
                 where = ".".join(parts[:depth]) or "params.yaml"
-                known = ", ".join(sorted(node)) if isinstance(node, dict) else "no keys (not a mapping)"
+                known = ", ".join(sorted(set(node) | set(base))) if isinstance(node, dict) else \
+                    "no keys (not a mapping)"
                 raise SystemExit(f"--set {key}: {where} has no key {part!r}; it has {known}")
             if depth < len(parts) - 1:
                 node = node[part]

@@ -1,11 +1,12 @@
-"""Stage finetune_<sampler>@<model>-<seed>: continue the pretrained <model> of seed finetune.start_seed with the
-<sampler> pixel sampler (uniform, or the report's mse / delta) and this run's own <seed>, keeping the model at
-finetune.eval_at x pretrain.train.steps; writes runs/finetune/<model>-<sampler>-<seed>/ (eval_finetune scores it)."""
+"""Stage finetune_<sampler>@<model>-<start>-<seed>: continue the pretrained <model> of seed <start> (one of
+finetune.start_seeds) with the <sampler> pixel sampler (uniform, or the report's mse / delta, guided by that start's
+weight maps) and this run's own <seed>, keeping the model at finetune.eval_at x pretrain.train.steps; writes
+runs/finetune/<model>-<sampler>-from<start>-<seed>/ (eval_finetune scores it)."""
 from __future__ import annotations
 
 import argparse
 
-from nerfpipe.config.finetune import FinetuneTrainConfig, MSEMapConfig, eval_steps, load_start_seed, sampler_knobs
+from nerfpipe.config.finetune import FinetuneTrainConfig, MSEMapConfig, eval_steps, sampler_knobs
 from nerfpipe.config.scenes import TRAIN_LOAD_KEYS, SceneLoadConfig
 from nerfpipe.core.params import load_list, load_section, section
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
@@ -17,6 +18,8 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sampler", required=True, choices=list(SAMPLERS))
     ap.add_argument("--model", required=True, help="a key of pretrain.models")
+    ap.add_argument("--start-seed", type=int, required=True,
+                    help="the pretrained run's seed it continues (one of finetune.start_seeds)")
     ap.add_argument("--seed", type=int, required=True, help="this run's seed (pixel draws, point jitter)")
     return ap
 
@@ -30,7 +33,7 @@ def configure(params, args) -> FinetuneRun:
     steps = eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
     return FinetuneRun(args.sampler, knobs, load_section(FinetuneTrainConfig, "finetune.train", params), steps,
                        load_section(SceneLoadConfig, "data.dynamic", params, keys=TRAIN_LOAD_KEYS), mse_map,
-                       load_start_seed(params))
+                       args.start_seed)
 
 
 def run(cfg: FinetuneRun, args) -> None:

@@ -51,6 +51,7 @@ def tiny_params(p: dict, seeds: list[int] | None = None) -> None:
     # and `finetune.delta.mix` would change nothing; the report's sum of |dx| marks the frames after t = 0
     p["weightmaps"]["delta"].update(n_samples=8, chunk=1024, precision="fp32", mask="report")
     p["finetune"]["seeds"] = seeds
+    p["finetune"]["start_seeds"] = seeds[:1]                 # one pretrained start (a test adds the second)
     p["finetune"]["eval_at"] = [1.5, 2.0]                     # steps 9 and 12 after 6 of pretraining
     p["finetune"]["train"].update(batch_rays=64, precision="fp32", log_every=1, checkpoint_every=2, chunk=1024,
                                   grid_update_every=2)

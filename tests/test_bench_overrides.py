@@ -15,6 +15,18 @@ def test_set_edits_nested_keys_with_yaml_values():
     assert isinstance(edits["pretrain.models.dnerf.time_freqs"], int)
 
 
+def test_set_adds_to_a_group_overlay_only_keys_of_the_section_it_overlays():
+    params = {"nerf": {"train": {"lr": 4e-3, "one_time_per_batch": False}, "field": {"width": 96}},
+              "pretrain": {"train": {"steps": 800}, "defaults": {}}}
+    apply_overrides(params, ["pretrain.train.lr=1e-3", "pretrain.defaults.width=128"])
+    assert params["pretrain"] == {"train": {"steps": 800, "lr": 1e-3}, "defaults": {"width": 128}}
+    assert params["nerf"]["train"]["lr"] == 4e-3                     # the shared section is left as it was
+    with pytest.raises(SystemExit, match="pretrain.train has no key 'lrr'; it has lr, one_time_per_batch, steps"):
+        apply_overrides(params, ["pretrain.train.lrr=1"])
+    with pytest.raises(SystemExit, match="pretrain.defaults has no key 'lr'; it has width"):
+        apply_overrides(params, ["pretrain.defaults.lr=1"])    # a train key is not a field key
+
+
 @pytest.mark.parametrize("assignment, message", [
     ("pretrain.train.lrr=1e-3", "pretrain.train has no key 'lrr'; it has lr, steps"),
     ("pretrain.trian.lr=1e-3", "pretrain has no key 'trian'; it has train"),

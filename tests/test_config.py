@@ -179,8 +179,8 @@ def test_check_params_refuses_sizes_a_metric_cannot_score(edit, message):
 
 
 def test_a_narrowed_member_set_gets_every_dangling_key_and_edits_that_make_it_pass():
-    """Keeping one static variant and one dynamic model leaves keys in capacity, stability, weightmaps and finetune
-    naming removed members: one error lists them all, each with an edit, and the edits together pass the check."""
+    """Keeping one static variant, one dynamic model and one pretrained seed leaves keys in capacity, stability,
+    weightmaps and finetune naming removed members or seeds: one error lists them all, each with an edit, and the edits together pass the check."""
     import copy
     import re
 
@@ -190,13 +190,14 @@ def test_a_narrowed_member_set_gets_every_dangling_key_and_edits_that_make_it_pa
     narrow = copy.deepcopy(params)
     narrow["train_static"]["variants"] = {"nerf3d": narrow["train_static"]["variants"]["nerf3d"]}
     narrow["pretrain"]["models"] = {"dnerf": narrow["pretrain"]["models"]["dnerf"]}
+    narrow["pretrain"]["seeds"] = [0]                       # and one pretrained seed: one fine-tuning start
     with pytest.raises(ConfigError) as err:
         check_all(narrow)
     message = str(err.value)
     edits = dict(e.split(": ", 1) for e in re.findall(r"\(edit: ([^)]*)\)", message))
     assert message.startswith("capacity.static.member[0]: 'nerf5d' is not a member of train_static.variants")
     assert edits == {"capacity.static.member": "nerf3d", "capacity.dynamic.member": "dnerf",
-                     "weightmaps.delta.colour_model": "dnerf",
+                     "weightmaps.delta.colour_model": "dnerf", "finetune.start_seeds": "[0]",
                      "finetune.uniform.models": "[dnerf]", "finetune.delta.models": "[]", "stability.static": "[]"}
     for key, value in edits.items():
         *parents, last = key.split(".")

@@ -43,7 +43,7 @@ def few_steps(defaults: dict) -> dict:
         p[group]["train"].update(steps=STEPS, eval_every=2, checkpoint_every=2)
     p["train_static"]["variants"] = {"nerf5d": p["train_static"]["variants"]["nerf5d"]}
     p["stability"]["static"] = ["nerf5d"]
-    p["finetune"].update(seeds=[0], eval_at=[1.5, 2.0])
+    p["finetune"].update(seeds=[0], start_seeds=[0], eval_at=[1.5, 2.0])
     delta = p["weightmaps"]["delta"]             # the mask the sampler uses and the report's, not all nine scored
     delta["variants"] = list(dict.fromkeys(["report", "colour", delta["mask"]]))
     p["stability"]["steps"] = p["capacity"]["steps"] = STEPS
@@ -77,7 +77,7 @@ def test_every_stage_runs_on_the_default_params_with_few_steps(tmp_path, monkeyp
         print(f"SMOKE {stage['name']}: {time.perf_counter() - t0:.1f} s")
 
     names = {s["name"] for s in stages}
-    assert {"train_static@nerf5d-0", "pretrain@dnerf-0", "weightmap_delta", "finetune_delta@tnerf-0",
+    assert {"train_static@nerf5d-0", "pretrain@dnerf-0", "weightmap_delta@0", "finetune_delta@tnerf-0-0",
             "eval_finetune", "stability_dynamic@dnerf-1", "capacity_choice", "report"} <= names, names
     precision = resolve_precision("auto", torch.device("cpu"))
     wanted = {f"{m}{part}" for m in defaults["eval_pretrain"]["perceptual"] for part in ("", "_moving")}
@@ -88,7 +88,7 @@ def test_every_stage_runs_on_the_default_params_with_few_steps(tmp_path, monkeyp
             assert m["views"] == params["data"]["static" if group == "static" else "dynamic"]["n_test"], path
             shown = {k for k in wanted if k in m and math.isfinite(m[k])}
             assert shown >= {k for k in wanted if group == "pretrain" or not k.endswith("_moving")}, (path, shown)
-    finetune = json.loads((repo / "metrics/finetune/tnerf-delta-0.json").read_text())
+    finetune = json.loads((repo / "metrics/finetune/tnerf-delta-from0-0.json").read_text())
     assert finetune["precision"] == precision and set(finetune["steps"]) == {"6", "8"}
     assert all(math.isfinite(finetune[f"{m}_moving"]) for m in defaults["eval_finetune"]["perceptual"])
     delta = json.loads((repo / "metrics/weightmaps/delta-0.json").read_text())

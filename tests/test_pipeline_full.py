@@ -26,30 +26,35 @@ pytestmark = pytest.mark.slow
 
 
 def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
-    assert {"weightmap_mse", "weightmap_delta", "finetune_uniform@dnerf-0", "finetune_mse@dnerf-0",
-            "finetune_delta@tnerf-0", "eval_finetune"} <= set(ran_stages(tiny_run.stdout))
+    assert {"weightmap_mse@0", "weightmap_delta@0", "finetune_uniform@dnerf-0-0", "finetune_mse@dnerf-0-0",
+            "finetune_delta@tnerf-0-0", "eval_finetune"} <= set(ran_stages(tiny_run.stdout))
     repo = copy_run(tiny_run, tmp_path / "repo")
-    # the sampler comparison needs 2 seeds (the other stages keep one): a second fine-tuning seed runs only its own
-    # fine-tuning stages, from the same pretrained run and weight maps (finetune.start_seed)
-    edit_params(repo, lambda p: p["finetune"].update(seeds=[0, 1]))
+    # the sampler comparison needs 2 runs (the other stages keep one seed): a second pretrained start trains its
+    # pretraining, its own weight maps and its own fine-tuning runs, and nothing of the first start
+    edit_params(repo, lambda p: (p["pretrain"].update(seeds=[0, 1]), p["finetune"].update(start_seeds=[0, 1])))
     first = dvc(repo, "repro", "eval_finetune")
     stages = set(ran_stages(first.stdout))
-    assert stages == {"finetune_uniform@tnerf-1", "finetune_uniform@dnerf-1", "finetune_mse@dnerf-1",
-                      "finetune_delta@tnerf-1", "eval_finetune"}, stages
+    assert stages == {"pretrain@tnerf-1", "pretrain@dnerf-1", "weightmap_mse@1", "weightmap_delta@1",
+                      "finetune_uniform@tnerf-1-0", "finetune_uniform@dnerf-1-0", "finetune_mse@dnerf-1-0",
+                      "finetune_delta@tnerf-1-0", "eval_finetune"}, stages
 
-    runs = {(m, s, seed) for m, s in (("dnerf", "uniform"), ("tnerf", "uniform"), ("dnerf", "mse"), ("tnerf", "delta"))
-            for seed in (0, 1)}
-    for model, sampler, seed in runs:
-        m = json.loads((repo / f"metrics/finetune/{model}-{sampler}-{seed}.json").read_text())
-        assert m["start_step"] == 6 and m["step"] == 12 and set(m["steps"]) == {"9", "12"} and m["start_seed"] == 0
+    name = lambda m, s, start: f"metrics/finetune/{m}-{s}-from{start}-0.json"
+    runs = {(m, s, start) for m, s in (("dnerf", "uniform"), ("tnerf", "uniform"), ("dnerf", "mse"), ("tnerf", "delta"))
+            for start in (0, 1)}
+    for model, sampler, start in runs:
+        m = json.loads((repo / name(model, sampler, start)).read_text())
+        assert m["start_step"] == 6 and m["step"] == 12 and set(m["steps"]) == {"9", "12"}
+        assert m["start_seed"] == start and m["seed"] == 0
         for step in m["steps"].values():
             assert {"psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_static", "train_seconds",
                     "sampler_seconds"} <= set(step)
         assert m["psnr"] == m["steps"]["12"]["psnr"]
-    # the table: mean and sample std over the two seeds, and each guided run minus its uniform twin
+    # each start continues its own pretrained model: the same sampler and seed from the two starts differ
+    load = lambda m, s, start: json.loads((repo / name(m, s, start)).read_text())["steps"]["12"]
+    assert load("dnerf", "uniform", 0)["psnr"] != load("dnerf", "uniform", 1)["psnr"]
+    # the table: mean and sample std over the two runs, and each guided run minus its uniform twin (same start, seed)
     table = pd.read_csv(repo / "reports/tables/finetune.csv")
-    assert len(table) == 4 * 2 and (table["seeds"] == 2).all()
-    load = lambda m, s, seed: json.loads((repo / f"metrics/finetune/{m}-{s}-{seed}.json").read_text())["steps"]["12"]
+    assert len(table) == 4 * 2 and (table["seeds"] == 2).all() and (table["starts"] == 2).all()
     row = table[(table["model"] == "dnerf") & (table["sampler"] == "mse") & (table["step"] == 12)].iloc[0]
     a, b = load("dnerf", "mse", 0)["psnr"], load("dnerf", "mse", 1)["psnr"]
     assert row["psnr"] == pytest.approx((a + b) / 2, abs=1e-4)
@@ -75,27 +80,27 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
     edit_params(repo, lambda p: p["eval_finetune"].update(max_views=1))
     assert stale_stages(repo, "eval_finetune") == {"eval_finetune"}
     assert ran_stages(dvc(repo, "repro", "eval_finetune").stdout) == ["eval_finetune"]
-    one = json.loads((repo / "metrics/finetune/dnerf-mse-0.json").read_text())
+    one = json.loads((repo / "metrics/finetune/dnerf-mse-from0-0.json").read_text())
     assert one["views"] == 1 and set(one["steps"]) == {"9", "12"}
 
-    git_commit(repo, "two seeds")
+    git_commit(repo, "two starts")
     # a weight map rerun that comes out the same (only its info.json timings change) retrains no fine-tuning run:
     # they read its arrays; eval_finetune reads the timings
-    dvc(repo, "repro", "--force", "--single-item", "weightmap_mse")
+    dvc(repo, "repro", "--force", "--single-item", "weightmap_mse@0")
     assert stale_stages(repo, "eval_finetune") == {"eval_finetune"}
     assert ran_stages(dvc(repo, "repro", "eval_finetune").stdout) == ["eval_finetune"]
     edit_params(repo, lambda p: p["weightmaps"]["mse"].update(exponent=1.0))
-    mse_stages = {"weightmap_mse", "finetune_mse@dnerf-0", "finetune_mse@dnerf-1"}
+    mse_stages = {"weightmap_mse@0", "weightmap_mse@1", "finetune_mse@dnerf-0-0", "finetune_mse@dnerf-1-0"}
     assert stale_stages(repo, "eval_finetune") == mse_stages      # what reads the knob (the rest follows their outputs)
     rerun = dvc(repo, "repro", "eval_finetune")
     assert set(ran_stages(rerun.stdout)) == mse_stages | {"eval_finetune"}
     diff = json.loads(dvc(repo, "metrics", "diff", "--json").stdout)
     changed = {path for path, values in diff.items() if values}
-    assert changed == {f"metrics/finetune/dnerf-mse-{seed}.json" for seed in (0, 1)}, changed
+    assert changed == {f"metrics/finetune/dnerf-mse-from{start}-0.json" for start in (0, 1)}, changed
 
 
     edit_params(repo, lambda p: p["finetune"]["delta"].update(mix=0.8))
-    assert stale_stages(repo, "eval_finetune") == {"finetune_delta@tnerf-0", "finetune_delta@tnerf-1"}
+    assert stale_stages(repo, "eval_finetune") == {"finetune_delta@tnerf-0-0", "finetune_delta@tnerf-1-0"}
 
     # ------------------------------------------------------------------ the rest of the pipeline and the report
     everything = dvc(repo, "repro")
@@ -142,7 +147,7 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
     assert {p: p.read_bytes() for p in logs.rglob("*") if p.is_file()} == before       # no training log line
 
 
-@pytest.mark.parametrize("run", ["dnerf-mse-0", "tnerf-delta-0"])
+@pytest.mark.parametrize("run", ["dnerf-mse-from0-0", "tnerf-delta-from0-0"])
 def test_a_finetuning_metrics_file_is_its_saved_models_scores(tiny_run, run):
     """What `dvc metrics diff` compares for the samplers (metrics/finetune/) re-scored from the run's saved model:
     the last evaluation step's scores are those of runs/finetune/<run>/model.pt on the test frames, and the model

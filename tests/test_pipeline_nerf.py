@@ -143,15 +143,15 @@ def test_members_removed_added_and_renamed_run_end_to_end_and_write_only_theirs(
     dvc(repo, "repro", "eval_static", "eval_pretrain", "eval_finetune")
     assert sorted(f.name for f in (repo / "metrics/static").glob("*.json")) == ["n3-0.json"]
     assert sorted(f.name for f in (repo / "metrics/pretrain").glob("*.json")) == ["dnerf-0.json", "t2-0.json"]
-    finetune = ["dnerf-delta-0.json", "dnerf-mse-0.json", "dnerf-uniform-0.json", "t2-uniform-0.json"]
+    finetune = ["dnerf-delta-from0-0.json", "dnerf-mse-from0-0.json", "dnerf-uniform-from0-0.json", "t2-uniform-from0-0.json"]
     assert sorted(f.name for f in (repo / "metrics/finetune").glob("*.json")) == finetune
     shown = json.loads(dvc(repo, "metrics", "show", "--json").stdout)
     files = {path for rev in shown.values() for path in rev.get("data", {})}
     assert sorted(Path(f).name for f in files if f.startswith("metrics/finetune/")) == finetune
     # metrics/finetune is eval_finetune's output alone: DVC empties it before the stage runs, so the removed run's
-    # file is gone with it (the removed stage's own outputs, runs/finetune/tnerf-delta-0, stay)
-    assert not (repo / "metrics/finetune/tnerf-delta-0.json").exists()
-    assert (repo / "runs/finetune/tnerf-delta-0").is_dir()
+    # file is gone with it (the removed stage's own outputs, runs/finetune/tnerf-delta-from0-0, stay)
+    assert not (repo / "metrics/finetune/tnerf-delta-from0-0.json").exists()
+    assert (repo / "runs/finetune/tnerf-delta-from0-0").is_dir()
     runs = collect_runs(repo / "metrics")
     assert set(runs[runs["group"] == "dynamic fine-tune"]["method"]) == {"dnerf-delta", "dnerf-mse", "dnerf-uniform",
                                                                          "t2-uniform"}

@@ -71,14 +71,14 @@ def reference(tmp_path_factory):
     """The three stages run without interruption: what the killed runs must reproduce."""
     repo = copy_repo(tmp_path_factory.mktemp("reference") / "repo")
     edit_params(repo, _longer)
-    dvc(repo, "repro", "train_static@nerf3d-0", "pretrain@dnerf-0", "finetune_mse@dnerf-0")
+    dvc(repo, "repro", "train_static@nerf3d-0", "pretrain@dnerf-0", "finetune_mse@dnerf-0-0")
     return repo
 
 
 @pytest.mark.parametrize("stage, run, checkpoint", [
     ("train_static@nerf3d-0", "runs/train_static/nerf3d-0", "checkpoints/train_static/nerf3d-0/checkpoint.pt"),
     ("pretrain@dnerf-0", "runs/pretrain/dnerf-0", "checkpoints/pretrain/dnerf-0/checkpoint.pt"),
-    ("finetune_mse@dnerf-0", "runs/finetune/dnerf-mse-0", "checkpoints/finetune/dnerf-mse-0/checkpoint.pt"),
+    ("finetune_mse@dnerf-0-0", "runs/finetune/dnerf-mse-from0-0", "checkpoints/finetune/dnerf-mse-from0-0/checkpoint.pt"),
 ])
 def test_a_sigkilled_training_stage_resumes_to_the_uninterrupted_result(tmp_path, reference, stage, run, checkpoint):
     repo = tmp_path / "repo"

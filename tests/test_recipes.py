@@ -125,8 +125,9 @@ def test_a_pixel_sampler_is_a_class_and_a_registry_entry(tmp_path, monkeypatch, 
     real_draw = EveryOtherFrame._draw
     monkeypatch.setattr(EveryOtherFrame, "_draw", lambda self: drawn.append(real_draw(self)) or drawn[-1])
     stage_main(finetune.parser, finetune.configure, finetune.run,
-               ["--sampler", "even_frames", "--model", "tnerf", "--seed", "0", "--params", str(path)])
-    run_dir = paths.RUNS / "finetune" / "tnerf-even_frames-0"
+               ["--sampler", "even_frames", "--model", "tnerf", "--start-seed", "0", "--seed", "0",
+                "--params", str(path)])
+    run_dir = paths.RUNS / "finetune" / "tnerf-even_frames-from0-0"
     record = yaml.safe_load((run_dir / FINETUNE_FILE).read_text())
     assert record["sampler"] == "even_frames" and record["step"] == 9 and list(record["steps"]) == ["9"]
     model, info = load_model(snapshot_file(run_dir, 9), torch.device("cpu"))

@@ -93,9 +93,9 @@ def test_a_named_sweep_runs_as_queued_experiments_and_travels_by_exp_push_and_pu
     dvc(other, "exp", "branch", names[1], "swept")
     _git(other, "checkout", "-q", "swept")
     dvc(other, "pull", "--allow-missing")
-    assert json.loads((other / "metrics/finetune/tnerf-delta-0.json").read_text())["psnr"] == pytest.approx(
+    assert json.loads((other / "metrics/finetune/tnerf-delta-from0-0.json").read_text())["psnr"] == pytest.approx(
         table["tnerf-delta.psnr"].iloc[1], abs=1e-4)
-    assert (other / "runs/finetune/tnerf-delta-0/model.pt").is_file()      # outputs came from the DVC remote
+    assert (other / "runs/finetune/tnerf-delta-from0-0/model.pt").is_file()      # outputs came from the DVC remote
 
 
 def test_stages_import_the_workspace_nerfpipe(tmp_path):

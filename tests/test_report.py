@@ -85,6 +85,29 @@ def test_claims_of_the_samplers_get_paired_verdicts(tmp_path):
     assert "- the delta sampler gives higher PSNR (the report: +0.2 dB): **holds**" in strict    # whole frames: judged
 
 
+def test_fine_tuning_runs_pair_by_pretrained_start_and_seed(tmp_path):
+    """Two pretrained starts 5 dB apart: each MSE run is compared with the uniform run of its own start and seed
+    (pairing by seed alone would mix the starts); a gain only one start shows is within noise."""
+    inp = _inputs(tmp_path)
+    pd.DataFrame([dict(model="dnerf", sampler="uniform", step=3, seeds=6, psnr=20.0)]).to_csv(
+        inp.tables / "finetune.csv", index=False)
+    for start, base in ((0, 20.0), (1, 25.0)):
+        for seed in range(3):
+            jitter = 0.01 * seed
+            runs = (("dnerf", "uniform", base + jitter), ("dnerf", "mse", base - 0.5 + jitter),
+                    ("tnerf", "uniform", base), ("tnerf", "delta", base + (0.5 if start == 0 else -0.02) + jitter))
+            for model, sampler, p in runs:
+                _metric(inp, "finetune", f"{model}-{sampler}-from{start}-{seed}", model=model, sampler=sampler,
+                        start_seed=start, seed=seed, psnr=p, ssim=0.8, psnr_moving=20.0, train_seconds=5.0,
+                        sampler_fallback=None)
+    text = build_report(inp, {}, ReportConfig(moving_floor_db=5.0))
+    assert ("- the MSE sampler's PSNR is lower than uniform's: **holds** (-0.50 dB, 95 % CI [-0.50, -0.50], 6 runs "
+            "from 2 pretrained starts (by start -0.50 / -0.50)") in text
+    # +0.5 dB from start 0, -0.02 from start 1: within noise, each start's own mean beside the pooled one
+    assert "- the delta sampler gives higher PSNR (the report: +0.2 dB): **within noise** (+0.25 dB, 95 % CI" in text
+    assert "6 runs from 2 pretrained starts (by start +0.51 / -0.01)" in text
+
+
 def test_other_dynamic_members_are_paired_with_the_reports_dnerf_and_tnerf(tmp_path):
     inp = _inputs(tmp_path)
     psnrs = {"tnerf": (18.8, 18.7, 18.75), "dnerf": (17.4, 17.6, 17.5), "dnerf_t4": (19.1, 18.7, 18.9),
@@ -147,7 +170,7 @@ def test_time_to_psnr_reads_only_the_logs_of_current_runs(tmp_path):
 def test_memory_table_finds_each_groups_largest_peak_and_the_report_flags_the_budget(tmp_path):
     runs = {"static/nerf5d-0": {"train_peak_rss_mb": 900.0, "eval_peak_rss_mb": 950.0},
             "static/nerf5d-1": {"train_peak_rss_mb": 2300.0, "eval_peak_rss_mb": float("nan")},
-            "finetune/tnerf-delta-0": {"peak_rss_mb": 700.0, "psnr": 20.0},
+            "finetune/tnerf-delta-from0-0": {"peak_rss_mb": 700.0, "psnr": 20.0},
             "weightmaps/delta-0": {"iou": 0.5}}
     for name, values in runs.items():
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)

@@ -197,6 +197,8 @@ def test_random_background_trains_on_recomposited_targets_and_resumes_to_the_sam
 def test_pixel_sampler_modes(tiny_dynamic_scene):
     data = load_scene(tiny_dynamic_scene, "train")
     bank = RayBank.from_scene(data, CPU)
+    assert bank.alpha is None               # only a random-background run recomposites, so only it holds the alpha
+    assert RayBank.from_scene(data, CPU, with_alpha=True).alpha.shape == (bank.n_pixels,)
     gen = torch.Generator().manual_seed(0)
     mixed = PixelSampler(bank.n_pixels, 256, gen).sample()
     assert bank.times[mixed].unique().numel() > 5            # one batch mixes many frames and times

@@ -76,3 +76,22 @@ def test_floors_per_metric_and_formatting():
     assert verdicts.fmt(verdicts.difference([25.0], [20.0], "psnr"), "psnr") == "+5.00 dB, 1 seed"
     with pytest.raises(ValueError, match="paired values need the same seeds"):
         verdicts.difference([1.0, 2.0], [1.0], "psnr")
+
+
+def test_pairs_from_several_pretrained_starts_are_called_only_where_every_start_agrees():
+    gains = [1.0, 1.01, 0.99, 1.0, 1.02, -0.05]                   # five pairs from start 0, one from start 1
+    a = [20.0 + g for g in gains]
+    b = [20.0] * 6
+    pooled = verdicts.difference(a, b, "psnr")
+    assert verdicts.better(pooled) == "holds"                      # 0.83 dB, 95 % CI half-width 0.43
+    split = verdicts.difference(a, b, "psnr", starts=[0, 0, 0, 0, 0, 1])
+    assert split.mean == pytest.approx(pooled.mean) and split.half_width == pytest.approx(pooled.half_width)
+    assert split.by_start == pytest.approx((1.004, -0.05))
+    assert verdicts.better(split) == "within noise" and verdicts.worse(split) == "within noise"
+    agree = verdicts.difference(a[:5] + [21.0], b, "psnr", starts=[0, 0, 0, 1, 1, 1])
+    assert agree.by_start == pytest.approx((1.0, 1.0066667)) and verdicts.better(agree) == "holds"   # CI [0.992, 1.014]
+    assert verdicts.fmt(agree, "psnr").startswith(
+        "+1.00 dB, 95 % CI [+0.99, +1.01], 6 runs from 2 pretrained starts (by start +1.00 / +1.01), detectable")
+    one_start = verdicts.difference(a, b, "psnr", starts=[0] * 6)   # one start: the plain rule
+    assert one_start.by_start == () and verdicts.better(one_start) == "holds"
+

@@ -46,7 +46,7 @@ def test_each_outcome_against_the_committed_seeds(tmp_path):
 def test_the_stages_it_can_verify():
     assert parse_stage("ablate2d@w64-0") == ("ablate2d", "w64", 0)
     assert parse_stage("pretrain@dnerf_zero_t4-1") == ("pretrain", "dnerf_zero_t4", 1)
-    for bad in ("eval_static", "train_static@nerf5d", "finetune_uniform@dnerf-0"):
+    for bad in ("eval_static", "train_static@nerf5d", "finetune_uniform@dnerf-0-0"):
         with pytest.raises(ValueError, match=rf"cannot verify stage '{bad}': name a run of ablate2d, train_static, "
                                              r"pretrain as dvc.lock does"):
             parse_stage(bad)

@@ -15,13 +15,17 @@ from nerfpipe.nerf.pixel_samplers import SAMPLERS
 ThresholdMethod = Literal["otsu", "quantile", "absolute"]
 
 
-def load_start_seed(params) -> int:
-    """``finetune.start_seed``: the pretrained seed that every fine-tuning run continues and whose weight maps guide
-    it; ``finetune.seeds`` are the runs' own seeds (their pixel draws and point jitter)."""
-    value = section(params, "finetune.start_seed")
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ConfigError(f"finetune.start_seed: got {value!r}, expected an integer >= 0 (one of pretrain.seeds)")
-    return value
+def load_start_seeds(params) -> tuple[int, ...]:
+    """``finetune.start_seeds``: the pretrained seeds that the fine-tuning runs continue, each guided by its own
+    weight maps; ``finetune.seeds`` are each start's runs' own seeds (their pixel draws and point jitter)."""
+    value = section(params, "finetune.start_seeds")
+    if (not isinstance(value, list) or not value
+            or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in value)):
+        raise ConfigError(f"finetune.start_seeds: got {value!r}, expected a non-empty list of integers >= 0 (seeds of "
+                          "pretrain.seeds)")
+    if len(set(value)) != len(value):
+        raise ConfigError(f"finetune.start_seeds: {value} has repeated entries")
+    return tuple(value)
 
 
 @dataclass(frozen=True)

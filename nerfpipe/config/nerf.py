@@ -22,7 +22,8 @@ AUTO = "auto"    # a member `{model: auto}` trains the capacity stage's choice f
 # linspace(near, far, N), half-width end bins when perturbed); "equal" is N equal bins with a sample in each.
 StratifiedBins = Literal["linspace", "equal"]
 # the background a training ray is composited on: the scene's (white or black, as its images) or a random colour per
-# ray (instant-ngp, K-Planes), which makes empty space transparent rather than a background-coloured fog
+# ray (as instant-ngp and nerfacc's examples train on Blender data), which makes empty space transparent rather than
+# a background-coloured fog
 TrainBackground = Literal["scene", "random"]
 
 

@@ -16,7 +16,7 @@ from nerfpipe.config.finetune import (
     FinetuneTrainConfig,
     MSEMapConfig,
     eval_steps,
-    load_start_seed,
+    load_start_seeds,
     sampler_knobs,
 )
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig, ImageDataConfig
@@ -69,7 +69,7 @@ def check_all(params: Mapping) -> list[str]:
     _only(params, "train_static", ("seeds", "train", "defaults", "variants"))
     _only(params, "pretrain", ("seeds", "train", "defaults", "models"))
     _only(params, "weightmaps", ("mse", "delta"))
-    _only(params, "finetune", ("seeds", "start_seed", "eval_at", "train", *SAMPLERS))
+    _only(params, "finetune", ("seeds", "start_seeds", "eval_at", "train", *SAMPLERS))
     for sampler in SAMPLERS:
         _only(params, f"finetune.{sampler}", ("models", *sampler_knobs(sampler)))
     _only(params, "stability", ("steps", "seed", "stall_db", "lr_scales", "static", "dynamic"))
@@ -100,7 +100,7 @@ def check_all(params: Mapping) -> list[str]:
                               f"model whose field deforms ({', '.join(k for k, f in FIELDS.items() if f.deforms)})")
 
     load_list("finetune.seeds", params)
-    load_start_seed(params)
+    load_start_seeds(params)
     eval_steps(load_list("finetune.eval_at", params, float), section(params, "pretrain.train.steps"))
     load_section(FinetuneTrainConfig, "finetune.train", params)
     for sampler in SAMPLERS:
@@ -190,10 +190,14 @@ def _member_reference_edits(params: Mapping) -> list[tuple[str, str]]:
     if isinstance(variants, list) and any(MASK_VARIANTS[v].source.startswith("colour") for v in variants
                                           if v in MASK_VARIANTS):
         missing_one("weightmaps.delta.colour_model", pretrained, what, index=False)
-    seeds, start = _raw(params, "pretrain.seeds"), _raw(params, "finetune.start_seed")
-    if isinstance(seeds, list) and seeds and isinstance(start, int) and start not in seeds:
-        out.append((f"finetune.start_seed: {start!r} is not a pretrained seed (pretrain.seeds); defined: "
-                    f"{', '.join(map(str, seeds))}", f"finetune.start_seed: {seeds[0]}"))
+    seeds, starts = _raw(params, "pretrain.seeds"), _raw(params, "finetune.start_seeds")
+    if isinstance(seeds, list) and seeds and isinstance(starts, list):
+        bad = [(i, v) for i, v in enumerate(starts) if isinstance(v, int) and v not in seeds]
+        if bad:
+            i, v = bad[0]
+            kept = [v for v in starts if v in seeds] or seeds[:1]
+            out.append((f"finetune.start_seeds[{i}]: {v!r} is not a pretrained seed (pretrain.seeds); defined: "
+                        f"{', '.join(map(str, seeds))}", f"finetune.start_seeds: [{', '.join(map(str, kept))}]"))
     for sampler in SAMPLERS:
         missing_list(f"finetune.{sampler}.models", pretrained, what)
     for group, g in TRAINING_GROUPS.items():

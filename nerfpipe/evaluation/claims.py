@@ -75,12 +75,15 @@ class Claim:
 
 
 def paired(runs: pd.DataFrame, group: str, a: str, b: str, metric: str) -> verdicts.Difference:
-    """The per-seed difference a - b on ``metric`` over the seeds both have."""
+    """The per-seed difference a - b on ``metric`` over the seeds both have (fine-tuning runs: over the (start
+    seed, seed) pairs both have, with each start's own mean)."""
     col = NAME_COLUMN[group]
-    sa = runs[runs[col] == a].set_index("seed")[metric] if metric in runs else pd.Series(dtype=float)
-    sb = runs[runs[col] == b].set_index("seed")[metric] if metric in runs else pd.Series(dtype=float)
-    seeds = sorted(set(sa.index) & set(sb.index))
-    return verdicts.difference(sa.loc[seeds].to_numpy(), sb.loc[seeds].to_numpy(), metric)
+    keys = ["start_seed", "seed"] if "start_seed" in runs else ["seed"]
+    sa = runs[runs[col] == a].set_index(keys)[metric] if metric in runs else pd.Series(dtype=float)
+    sb = runs[runs[col] == b].set_index(keys)[metric] if metric in runs else pd.Series(dtype=float)
+    pairs = sorted(set(sa.index) & set(sb.index))
+    starts = [p[0] for p in pairs] if len(keys) == 2 else None
+    return verdicts.difference(sa.loc[pairs].to_numpy(), sb.loc[pairs].to_numpy(), metric, starts)
 
 
 @dataclass(frozen=True)

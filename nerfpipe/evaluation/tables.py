@@ -1,6 +1,7 @@
 """Tables of results: the mean and spread of each score over the seeds of a method, and the fine-tuning comparison:
-one row per (run, evaluation step), summarised per (model, sampler, step) with the mean and sample std over seeds
-and, for a guided sampler, the paired difference to uniform (the same model, seed, start checkpoint and step)."""
+one row per (run, evaluation step), summarised per (model, sampler, step) with the mean and sample std over its runs
+(every start seed and seed) and, for a guided sampler, the paired difference to uniform (the same model, start seed,
+seed and step)."""
 from __future__ import annotations
 
 import math
@@ -35,12 +36,15 @@ SCORES = ("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", "ssim_sta
 COSTS = ("train_seconds", "sampler_seconds")
 
 
-def run_rows(metrics: dict[tuple[str, str, int], dict]) -> pd.DataFrame:
-    """``{(model, sampler, seed): metrics file}`` -> one row per evaluation step of every run."""
+PAIR_KEYS = ["start_seed", "seed"]     # a guided run and its uniform twin share both
+
+
+def run_rows(metrics: dict[tuple[str, str, int, int], dict]) -> pd.DataFrame:
+    """``{(model, sampler, start_seed, seed): metrics file}`` -> one row per evaluation step of every run."""
     rows = []
-    for (model, sampler, seed), m in metrics.items():
+    for (model, sampler, start, seed), m in metrics.items():
         for step, r in m["steps"].items():
-            rows.append({"model": model, "sampler": sampler, "seed": seed, "step": int(step),
+            rows.append({"model": model, "sampler": sampler, "start_seed": start, "seed": seed, "step": int(step),
                          "fallback": m.get("sampler_fallback"), "map_seconds": m.get("map_seconds", math.nan),
                          **{k: v for k, v in r.items() if isinstance(v, (int, float))}})
     return pd.DataFrame(rows)
@@ -52,12 +56,13 @@ def _std(x: pd.Series) -> float:
 
 
 def finetune_table(rows: pd.DataFrame) -> pd.DataFrame:
-    scores = [k for k in rows.columns if k not in ("model", "sampler", "seed", "step", "fallback", "map_seconds",
-                                                   *COSTS)]
+    scores = [k for k in rows.columns if k not in ("model", "sampler", *PAIR_KEYS, "step", "fallback",
+                                                   "map_seconds", *COSTS)]
     ordered = [k for k in SCORES if k in scores] + [k for k in scores if k not in SCORES]
     out = []
     for (model, sampler, step), grp in rows.groupby(["model", "sampler", "step"], sort=False):
-        row = {"model": model, "sampler": sampler, "step": step, "seeds": len(grp)}
+        row = {"model": model, "sampler": sampler, "step": step, "starts": grp["start_seed"].nunique(),
+               "seeds": len(grp)}
         for k in ordered:
             row[k], row[f"{k}_std"] = float(grp[k].mean()), _std(grp[k])
         for k in COSTS:
@@ -66,7 +71,7 @@ def finetune_table(rows: pd.DataFrame) -> pd.DataFrame:
         row["fallbacks"] = int(grp["fallback"].notna().sum())
         base = rows[(rows["model"] == model) & (rows["sampler"] == "uniform") & (rows["step"] == step)]
         if sampler != "uniform" and not base.empty:
-            paired = grp.merge(base, on="seed", suffixes=("", "_uniform"))
+            paired = grp.merge(base, on=PAIR_KEYS, suffixes=("", "_uniform"))
             for k in ("psnr", "ssim", "psnr_moving", *[k for k in ordered if k not in SCORES]):
                 if k in paired and f"{k}_uniform" in paired:
                     diff = paired[k] - paired[f"{k}_uniform"]

@@ -8,6 +8,11 @@ se = (sample std of the differences) / sqrt(n) and the 95 % t-interval m ± t(0.
 - **does not hold** when it lies on the other side by as much;
 - **within noise** otherwise (always with one seed: no interval exists).
 
+Fine-tuning runs pair by start seed and seed: the runs that continue one pretrained model share its weights, so
+their seeds sample the fine-tuning but not the pretraining. Where the pairs come from several pretrained starts, a
+difference is called only when every start's own mean difference has the sign of the pooled one: a gain that one
+pretrained model shows and another reverses depends on the start, and is within noise.
+
 A claim of "no difference" holds when the whole interval lies within the metric's equivalence margin (ten floors)
 and comes from at least :data:`MIN_EQUIVALENCE_SEEDS` seeds, does not hold when the interval excludes 0 by more
 than a floor, and is within noise otherwise. The half-width of the interval (at least the floor) is the smallest
@@ -42,7 +47,8 @@ RULE = ("A difference between two methods is the mean over seeds of the per-seed
         f"when the whole interval lies within {EQUIVALENCE_FLOORS} floors of 0 and comes from at least "
         f"{MIN_EQUIVALENCE_SEEDS} seeds (two seeds' interval width is too unreliable to show agreement). "
         "\"Detectable\" is the interval's half-width: the smallest difference the comparison could call at its "
-        "seed count.")
+        "seed count. Fine-tuning runs pair by pretrained start and seed; from several starts a difference is called "
+        "only when each start's own mean difference has the pooled mean's sign.")
 
 
 def floor_for(metric: str) -> float:
@@ -61,6 +67,13 @@ class Difference:
     se: float
     n: int
     floor: float
+    by_start: tuple[float, ...] = ()   # each pretrained start's mean difference, where pairs come from several
+
+    @property
+    def start_consistent(self) -> bool:
+        """Every start's mean difference has the pooled mean's sign (trivially with fewer than two starts)."""
+        return len(self.by_start) < 2 or all(math.copysign(1.0, m) == math.copysign(1.0, self.mean) and m != 0
+                                             for m in self.by_start)
 
     @property
     def half_width(self) -> float:
@@ -78,8 +91,9 @@ class Difference:
 
     @property
     def significant(self) -> bool:
-        """The interval excludes 0 and the mean reaches the floor."""
-        return math.isfinite(self.half_width) and abs(self.mean) > self.half_width and abs(self.mean) >= self.floor
+        """The interval excludes 0, the mean reaches the floor and every pretrained start agrees in sign."""
+        return (math.isfinite(self.half_width) and abs(self.mean) > self.half_width and abs(self.mean) >= self.floor
+                and self.start_consistent)
 
     @property
     def equivalent(self) -> bool:
@@ -90,16 +104,23 @@ class Difference:
                 and hi <= margin)
 
 
-def difference(a: list[float] | np.ndarray, b: list[float] | np.ndarray, metric: str) -> Difference:
-    """Paired difference a - b (the i-th entries share a seed); NaN pairs are dropped."""
+def difference(a: list[float] | np.ndarray, b: list[float] | np.ndarray, metric: str,
+               starts: list[int] | np.ndarray | None = None) -> Difference:
+    """Paired difference a - b (the i-th entries share a seed, and ``starts[i]`` their pretrained start where
+    given); NaN pairs are dropped."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     if a.shape != b.shape:
         raise ValueError(f"paired values need the same seeds: got {a.size} and {b.size}")
-    d = (a - b)[np.isfinite(a - b)]
+    keep = np.isfinite(a - b)
+    d = (a - b)[keep]
     if d.size == 0:
         return Difference(math.nan, math.nan, 0, floor_for(metric))
     se = float(np.std(d, ddof=1) / math.sqrt(d.size)) if d.size > 1 else math.nan
-    return Difference(float(d.mean()), se, int(d.size), floor_for(metric))
+    by_start = ()
+    if starts is not None:
+        s = np.asarray(starts)[keep]
+        by_start = tuple(float(d[s == k].mean()) for k in sorted(set(s.tolist())))
+    return Difference(float(d.mean()), se, int(d.size), floor_for(metric), by_start if len(by_start) > 1 else ())
 
 
 def better(diff: Difference) -> str:
@@ -144,6 +165,9 @@ def fmt(diff: Difference, metric: str) -> str:
     if not math.isfinite(diff.mean):
         return "n/a"
     seeds = f"{diff.n} seed{'s' if diff.n != 1 else ''}"
+    if diff.by_start:
+        seeds = (f"{diff.n} runs from {len(diff.by_start)} pretrained starts (by start "
+                 + " / ".join(f"{m:+.{digits}f}" for m in diff.by_start) + ")")
     if not math.isfinite(diff.half_width):
         return f"{diff.mean:+.{digits}f}{unit}, {seeds}"
     lo, hi = diff.interval

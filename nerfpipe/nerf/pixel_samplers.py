@@ -34,7 +34,8 @@ class RayBank:
     rays_o: torch.Tensor    # (P, 3)
     rays_d: torch.Tensor    # (P, 3)
     rgb: torch.Tensor       # (P, 3) on the scene's background
-    alpha: torch.Tensor     # (P,) opacity of the pixel (1 where the images had no alpha channel)
+    alpha: torch.Tensor | None  # (P,) opacity of the pixel (1 where the images had no alpha channel); kept only
+                                # where a run recomposites its targets (a random training background)
     frame: torch.Tensor     # (P,) long
     times: torch.Tensor | None  # (P, 1)
     n_frames: int
@@ -46,8 +47,9 @@ class RayBank:
         return int(self.rays_o.shape[0])
 
     @classmethod
-    def from_scene(cls, data, device: torch.device) -> "RayBank":
-        """Every pixel of a scene split (``data.loader.SceneData``: images, poses, focal, times)."""
+    def from_scene(cls, data, device: torch.device, with_alpha: bool = False) -> "RayBank":
+        """Every pixel of a scene split (``data.loader.SceneData``: images, poses, focal, times), and with
+        ``with_alpha`` each pixel's opacity."""
         o, d = frame_rays(data.poses, data.H, data.W, data.focal, device)
         n, h, w = len(data), data.H, data.W
         frame = torch.arange(n, device=device).repeat_interleave(h * w)
@@ -55,7 +57,7 @@ class RayBank:
         if data.times is not None:
             times = torch.from_numpy(np.asarray(data.times, np.float32)).to(device).repeat_interleave(h * w)[:, None]
         rgb = torch.from_numpy(data.images).to(device).reshape(-1, 3)
-        alpha = torch.from_numpy(data.alpha).to(device).reshape(-1)
+        alpha = torch.from_numpy(data.alpha).to(device).reshape(-1) if with_alpha else None
         return cls(o.reshape(-1, 3), d.reshape(-1, 3), rgb, alpha, frame, times, n, h, w)
 
 

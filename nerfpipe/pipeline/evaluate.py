@@ -101,10 +101,11 @@ def evaluate_group(group: str, cfg: GroupEval) -> dict:
 
 @dataclass(frozen=True)
 class FinetuneEval:
-    """What ``eval_finetune`` reads: the fine-tuning runs (model, sampler), seeds and evaluation steps, its own knobs
-    (precision, test frames, perceptual metrics, the figures' frame and crop) and the evaluation part of the dynamic
-    data section."""
+    """What ``eval_finetune`` reads: the fine-tuning runs (model, sampler), the pretrained seeds they start from, their
+    own seeds and evaluation steps, its own knobs (precision, test frames, perceptual metrics, the figures' frame and
+    crop) and the evaluation part of the dynamic data section."""
     runs: tuple[tuple[str, str], ...]
+    start_seeds: tuple[int, ...]
     seeds: tuple[int, ...]
     steps: tuple[int, ...]
     eval: EvalFinetuneConfig
@@ -150,14 +151,16 @@ def evaluate_finetune(cfg: FinetuneEval) -> None:
     device = pick_device()
     records, frames = {}, {}
     for m, s in cfg.runs:
-        for seed in cfg.seeds:
-            run_name = finetune_name(m, s, seed)
-            record, frames[(m, s, seed)] = score_finetune_run(paths.RUNS / "finetune" / run_name, cfg.steps, test,
-                                                              device, cfg.eval)
-            write_json(record, paths.metrics_file("finetune", run_name))
-            records[(m, s, seed)] = record
-            print(f"finetune/{run_name}: PSNR by step " + ", ".join(f"{k} {v['psnr']:.3f}"
-                                                                   for k, v in record["steps"].items()))
+        for start in cfg.start_seeds:
+            for seed in cfg.seeds:
+                run_name = finetune_name(m, s, start, seed)
+                key = (m, s, start, seed)
+                record, frames[key] = score_finetune_run(paths.RUNS / "finetune" / run_name, cfg.steps, test, device,
+                                                         cfg.eval)
+                write_json(record, paths.metrics_file("finetune", run_name))
+                records[key] = record
+                print(f"finetune/{run_name}: PSNR by step " + ", ".join(f"{k} {v['psnr']:.3f}"
+                                                                       for k, v in record["steps"].items()))
     rows = run_rows(records)
     table = finetune_table(rows)
     out = paths.table_file("finetune")
@@ -168,15 +171,16 @@ def evaluate_finetune(cfg: FinetuneEval) -> None:
     frame = min(cfg.eval.frame, len(test) - 1)
     mask = None if test.masks is None else test.masks[frame]
     box = metrics.moving_crop(mask, test.H, test.W, cfg.eval.crop)
-    seed = cfg.seeds[0]
+    start, seed = cfg.start_seeds[0], cfg.seeds[0]
     for model in dict.fromkeys(m for m, _ in cfg.runs):
-        renders = {s: frames[(m, s, seed)] for m, s in cfg.runs if m == model}
+        renders = {s: frames[(m, s, start, seed)] for m, s in cfg.runs if m == model}
         scores = {(s, step): metrics.psnr(img, test.images[frame]) for s, by_step in renders.items()
                   for step, img in by_step.items()}
         renders = {s: {step: to_uint8(img) for step, img in by_step.items()} for s, by_step in renders.items()}
         t = f" (t = {float(test.times[frame]):.3f})" if test.times is not None else ""
         finetune_figures.plot_frames(renders, test.images[frame], fig_dir / f"{model}_frames.png",
-                                     f"{model}: test frame {frame}{t}, seed {seed}, by pixel sampler and step",
+                                     f"{model}: test frame {frame}{t}, from pretrained seed {start}, seed {seed}, "
+                                     "by pixel sampler and step",
                                      scores=scores)
         finetune_figures.plot_frames(renders, test.images[frame], fig_dir / f"{model}_crops.png",
                                      f"{model}: crop around the moving part of test frame {frame}", box=box,

@@ -1,8 +1,9 @@
-"""The fine-tuning stages as the pipeline runs them (report Secs. 5-6): run ``<model>-<sampler>-<seed>`` continues
-the pretrained run of that model and ``finetune.start_seed`` with a pixel sampler of the registry and its own seed,
-reading the weight map (of the start seed) its sampler draws from, and writes its model at every evaluation step and
-its logs; ``eval_finetune`` scores them. Every run of a comparison starts from the same weights, as the report's
-did; the seeds vary what fine-tuning draws."""
+"""The fine-tuning stages as the pipeline runs them (report Secs. 5-6): run ``<model>-<sampler>-from<start>-<seed>``
+continues the pretrained run ``<model>-<start>`` (``start`` one of ``finetune.start_seeds``) with a pixel sampler of
+the registry and its own seed, reading the weight map of that start that its sampler draws from, and writes its
+model at every evaluation step and its logs; ``eval_finetune`` scores them. The runs of a comparison that share a
+start begin from the same weights, as the report's did; their seeds vary what fine-tuning draws, the starts what
+pretraining did."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -34,13 +35,13 @@ class FinetuneRun:
     steps: tuple[int, ...]
     data: SceneLoadConfig
     mse_map: MSEMapConfig | None
-    start_seed: int                 # the pretrained run (and weight maps) every fine-tuning run continues
+    start_seed: int                 # the pretrained run (and its weight maps) this fine-tuning run continues
 
 
 def finetune_member(model: str, seed: int, cfg: FinetuneRun) -> dict:
     """Fine-tune the pretrained ``model`` of ``cfg.start_seed`` with ``cfg.sampler`` and ``seed``; returns what it
     wrote to ``runs/finetune/<run>/finetune.json``."""
-    layout = RunLayout("finetune", finetune_name(model, cfg.sampler, seed))
+    layout = RunLayout("finetune", finetune_name(model, cfg.sampler, cfg.start_seed, seed))
     scene = paths.scene_dir(DYNAMIC)
     train = load_split(cfg.data, scene, "train", dynamic=True)
     val = load_split(cfg.data, scene, "val", dynamic=True, max_frames=1)

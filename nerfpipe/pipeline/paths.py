@@ -54,9 +54,10 @@ def run_name(name: str, seed: int) -> str:
     return f"{name}-{seed}"
 
 
-def finetune_name(model: str, sampler: str, seed: int) -> str:
-    """The run name of a fine-tuning run: ``<model>-<sampler>-<seed>``."""
-    return f"{model}-{sampler}-{seed}"
+def finetune_name(model: str, sampler: str, start_seed: int, seed: int) -> str:
+    """The run name of a fine-tuning run: ``<model>-<sampler>-from<start_seed>-<seed>`` (it continues the pretrained
+    run ``<model>-<start_seed>`` with its own ``seed``)."""
+    return f"{model}-{sampler}-from{start_seed}-{seed}"
 
 
 @dataclass(frozen=True)

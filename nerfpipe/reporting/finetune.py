@@ -14,7 +14,7 @@ SAMPLER_COLORS = {"uniform": "C0", "mse": "C3", "delta": "C2"}
 
 
 def plot_curves(runs: pd.DataFrame, out: str | Path, keys: tuple[str, ...] = ("psnr", "ssim", "psnr_moving")) -> None:
-    """One column per model, one row per score; the line is the mean over seeds, the band their range."""
+    """One column per model, one row per score; the line is the mean over runs (start seeds x seeds), the band their range."""
     keys = tuple(k for k in keys if k in runs and runs[k].notna().any())
     models = list(dict.fromkeys(runs["model"]))
     fig, axes = plt.subplots(len(keys), len(models), figsize=(4.6 * len(models), 3.2 * len(keys)), squeeze=False)
@@ -25,14 +25,14 @@ def plot_curves(runs: pd.DataFrame, out: str | Path, keys: tuple[str, ...] = ("p
                 stats = grp.groupby("step")[key].agg(["mean", "min", "max", "count"])
                 color = SAMPLER_COLORS.get(sampler)
                 ax.plot(stats.index, stats["mean"], "o-", color=color, ms=4,
-                        label=f"{sampler} ({int(stats['count'].max())} seeds)")
+                        label=f"{sampler} ({int(stats['count'].max())} runs)")
                 ax.fill_between(stats.index, stats["min"], stats["max"], color=color, alpha=0.2, lw=0)
             ax.set_xlabel("step")
             ax.set_ylabel(key.replace("_", " ") + (" (dB)" if key.startswith("psnr") else ""))
             ax.set_title(f"{model}: {key.replace('_', ' ')}", fontsize=9)
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)
-    fig.suptitle("Fine-tuning from the pretrained models: mean and range over seeds (report Figs. 9 and 17)",
+    fig.suptitle("Fine-tuning from the pretrained models: mean and range over runs (report Figs. 9 and 17)",
                  fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     save(fig, out)

@@ -35,7 +35,7 @@ def collect_runs(metrics_dir: Path) -> pd.DataFrame:
     pretrain = {(r["method"], r["seed"]): r["train_seconds"] for r in rows if r["group"] == "dynamic pretrain"}
     for path in finetune_runs(metrics_dir):
         m = read_json(path)
-        before = pretrain.get((m["model"], m["seed"]), math.nan)
+        before = pretrain.get((m["model"], m.get("start_seed", 0)), math.nan)     # the pretraining it continues
         rows.append({"group": "dynamic fine-tune", "method": f"{m['model']}-{m['sampler']}", "seed": m["seed"],
                      "train_seconds": before + m["train_seconds"], "psnr": m["psnr"], "run": path.stem})
     return pd.DataFrame(rows)

@@ -208,14 +208,16 @@ def finetune_section(inp: Inputs, moving_floor_db: float | None = None) -> list[
         return ["_Fine-tuning table not found._", ""]
     runs = _ft_runs(inp)
     perceptual = [c for m in perceptual_names() for c in (m, f"{m}_moving") if c in t]
-    start = int(runs["start_seed"].iloc[0]) if "start_seed" in runs and not runs.empty else 0
-    out = [f"Every run continues the pretrained model of seed {start} (weights, optimiser state, occupancy grid and "
-           "step), as the report fine-tuned one pretrained model per sampler, with the same rays per step, "
-           "learning-rate schedule and evaluation frames; only the pixel sampler differs, and the run's own seed "
-           "(its pixel draws and point jitter). So the comparisons hold for that starting model: their seeds vary "
-           "the fine-tuning, not the pretraining. `*_vs_uniform` is the paired difference to the uniform run of the "
-           "same model and seed.", "",
-           markdown_table(t, ["model", "sampler", "step", "seeds", "psnr", "ssim", "psnr_moving", "ssim_moving",
+    starts = sorted({int(s) for s in runs["start_seed"]}) if "start_seed" in runs and not runs.empty else [0]
+    named = ", ".join(map(str, starts))
+    out = [f"Every run continues a pretrained model (weights, optimiser state, occupancy grid and step) of seed "
+           f"{named}, as the report fine-tuned one pretrained model per sampler, guided by that model's own weight "
+           "maps, with the same rays per step, learning-rate schedule and evaluation frames; only the pixel sampler "
+           "differs, and the run's own seed (its pixel draws and point jitter). The seeds vary the fine-tuning, the "
+           "pretrained starts the pretraining; a difference is called only where every start agrees in sign "
+           "(verdict rule). `seeds` counts the runs (starts x seeds); `*_vs_uniform` is the paired difference to the "
+           "uniform run of the same model, start and seed.", "",
+           markdown_table(t, ["model", "sampler", "step", "starts", "seeds", "psnr", "ssim", "psnr_moving", "ssim_moving",
                               *perceptual, "psnr_vs_uniform", "ssim_vs_uniform", "psnr_moving_vs_uniform",
                               "train_seconds", "sampler_seconds", "map_seconds", "fallbacks"],
                           {"train_seconds": 0, "sampler_seconds": 1, "map_seconds": 1},
@@ -246,9 +248,10 @@ def finetune_section(inp: Inputs, moving_floor_db: float | None = None) -> list[
         if key == "delta_psnr":
             out += mask_lines(inp)
         out += render_claim(CLAIMS[key], runs, moving_floor_db)
-    out += ["![curves](figures/finetune/curves.png)", "",
-            f"![MSE weight map](figures/weightmaps/mse-{start}.png)", "",
-            f"![delta map](figures/weightmaps/delta-{start}.png)", ""]
+    out += ["![curves](figures/finetune/curves.png)", ""]
+    for start in starts:
+        out += [f"![MSE weight map, pretrained seed {start}](figures/weightmaps/mse-{start}.png)", "",
+                f"![delta map, pretrained seed {start}](figures/weightmaps/delta-{start}.png)", ""]
     for model in dict.fromkeys(t["model"]):
         out += [f"![{model} frames](figures/finetune/{model}_frames.png)", "",
                 f"![{model} crops](figures/finetune/{model}_crops.png)", ""]

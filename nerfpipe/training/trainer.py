@@ -158,7 +158,7 @@ class NeRFTrainer:
                 group["initial_lr"] = lr
         gamma = (train_cfg.lr_final / train_cfg.lr) ** (1.0 / (train_cfg.steps - self.start_step))
         self.scheduler = torch.optim.lr_scheduler.ExponentialLR(self.optimizer, gamma)
-        self.bank = RayBank.from_scene(train_data, device)
+        self.bank = RayBank.from_scene(train_data, device, with_alpha=train_cfg.background == "random")
         build_sampler = pixel_sampler or (lambda b, g: default_pixel_sampler(b, train_cfg, g))
         self.sampler = build_sampler(self.bank, self.generator)
         self.precision = resolve_precision(train_cfg.precision, device)
