@@ -71,9 +71,8 @@ class Difference:
 
     @property
     def start_consistent(self) -> bool:
-        """Every start's mean difference has the pooled mean's sign (trivially with fewer than two starts)."""
-        return len(self.by_start) < 2 or all(math.copysign(1.0, m) == math.copysign(1.0, self.mean) and m != 0
-                                             for m in self.by_start)
+        """Every start's mean difference has the pooled mean's sign (trivially where the pairs have one start)."""
+        return all(m * self.mean > 0 for m in self.by_start)
 
     @property
     def half_width(self) -> float:
