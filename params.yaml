@@ -95,7 +95,7 @@ nerf:                       # shared by both NeRF training groups (train_static,
     lr_scale: 1.0           # this member's learning rate: train.lr (and lr_final) times this
 
 train_static:
-  seeds: [0, 1]
+  seeds: [0, 1, 2, 3, 4]    # five: with two (1 degree of freedom) the interval's width is a lottery (docs/results/cross-cpu.md)
   train:                    # over nerf.train
     steps: 2500             # nerf5d >= 24 dB on the test views at 64 px (400 steps: 17.5, blobs)
     eval_every: 250         # and a collapsed run stops at step 500 (nerf.train.stop_collapsed_after)

@@ -52,7 +52,7 @@ def test_table1_of_the_report_stands_beside_ours_in_both_conventions(tmp_path):
     assert "- more layers (3 < 4 < 5 at width 1024): **within noise**" in text
     assert "- more width (64 < 256 < 1024 at 4 layers): **holds**" in text
     assert "no PE is the worst row: **holds**" in text
-    assert ("the size of the no-PE drop (l4 - nope): +13.00 dB, 95 % CI [+13.00, +13.00], 2 seeds, detectable 0.10 "
+    assert ("the size of the no-PE drop (l4 - nope): +13.00 dB, 95 % CI [+13.00, +13.00], 2 seeds, detectable 0.00 "
             "here, 7.35 dB in the report") in text
     assert "Spearman rank correlation" in text
     # the fidelity chart (ours against the report's rows) is drawn and linked
@@ -196,3 +196,21 @@ def test_the_header_names_the_cpu_model_and_the_precisions_the_runs_recorded(tmp
     _metric(inp, "group_b", "delta-0", iou=0.2)              # records no training precision
     assert run_precisions(inp.metrics) == {"bf16": 2, "fp32": 1}
     assert "they trained with: bf16 (2 runs), fp32 (1 runs)" in build_report(inp, {})
+
+
+def test_the_report_opens_with_every_claims_verdict_in_one_table(tmp_path):
+    """The summary table gives each comparison the verdict its section gives, and says why one has none."""
+    inp = _inputs(tmp_path)
+    pd.DataFrame([dict(model="dnerf", sampler="uniform", step=3, seeds=3, psnr=20.0)]).to_csv(
+        inp.tables / "finetune.csv", index=False)
+    for seed in range(3):
+        for sampler, p in (("uniform", 20.0), ("mse", 19.5 + 0.01 * seed)):
+            _metric(inp, "finetune", f"dnerf-{sampler}-from0-{seed}", model="dnerf", sampler=sampler, start_seed=0,
+                    seed=seed, psnr=p, ssim=0.8, detail=0.5, train_seconds=5.0, sampler_fallback=None)
+    text = build_report(inp, {})
+    summary = text[text.index("## Summary"):text.index("## 1.")]
+    assert "| Sec. 5 | the MSE sampler's PSNR is lower than uniform's | holds | -0.49 dB [-0.51, -0.47], 3 seeds |" in summary
+    assert "- the MSE sampler's PSNR is lower than uniform's: **holds** (-0.49 dB" in text
+    # the runs exist but their metrics file has no msssim: not scored, rather than "no such run"
+    assert ("| the MSE sampler gives higher MS-SSIM | not run | `msssim` is not scored in metrics/finetune") in summary
+    assert "| the delta sampler gives higher PSNR (the report: +0.2 dB) | not run | this run has no `tnerf-delta`" in summary

@@ -1,5 +1,5 @@
-"""The verdict rule: paired differences over seeds, their 95 % t-interval (n - 1 degrees of freedom), a floor, and
-three seeds before "no difference" can hold."""
+"""The verdict rule: paired differences over seeds, their 95 % t-interval (n - 1 degrees of freedom) off 0, and an
+equivalence margin from three seeds before "no difference" can hold."""
 import math
 
 import pytest
@@ -44,7 +44,7 @@ def test_two_seeds_that_happen_to_agree_cannot_show_no_difference():
     assert verdicts.no_difference(close_three) == "holds"
 
 
-def test_noise_floor_and_spread_decide_within_noise():
+def test_the_interval_decides_whatever_the_size_of_the_difference():
     wide = verdicts.difference([20.0, 22.0, 21.0], [20.5, 20.5, 20.5], "psnr")
     assert verdicts.better(wide) == "within noise"
     assert verdicts.no_difference(wide) == "within noise"          # the interval reaches beyond 10 floors (1 dB)
@@ -52,7 +52,10 @@ def test_noise_floor_and_spread_decide_within_noise():
     assert verdicts.no_difference(close) == "holds"                # the whole interval within +-1 dB
 
     tiny = verdicts.difference([20.05, 20.06, 20.055], [20.0, 20.0, 20.0], "psnr")   # consistent, below 0.1 dB
-    assert tiny.mean < verdicts.FLOORS["psnr"] and verdicts.better(tiny) == "within noise"
+    assert tiny.mean < verdicts.FLOORS["psnr"] and verdicts.better(tiny) == "holds"
+    assert verdicts.no_difference(tiny) == "holds"                 # better, and by less than the 1 dB margin
+    step = verdicts.difference([21.0, 21.3, 21.6], [20.0, 20.0, 20.0], "psnr")     # 1.3 dB, CI [0.55, 2.05]
+    assert verdicts.no_difference(step) == "does not hold"
     reversed_ = verdicts.difference([19.0, 19.1, 19.05], [20.0, 20.05, 20.02], "psnr")
     assert verdicts.better(reversed_) == "does not hold"
     one = verdicts.difference([25.0], [20.0], "psnr")              # one seed: no interval
@@ -95,3 +98,14 @@ def test_pairs_from_several_pretrained_starts_are_called_only_where_every_start_
     one_start = verdicts.difference(a, b, "psnr", starts=[0] * 6)   # one start: the plain rule
     assert one_start.by_start == () and verdicts.better(one_start) == "holds"
 
+
+
+def test_two_draws_of_one_effect_at_the_floor_agree():
+    """The MSE sampler's PSNR loss on two CPU kinds (docs/results/cross-cpu.md): -0.09 dB, CI [-0.14, -0.04] in bf16
+    and -0.18, CI [-0.30, -0.06] in fp32, 6 pairs from 2 starts each; one mean either side of the 0.1 dB floor."""
+    starts = [0, 0, 0, 1, 1, 1]
+    bf16 = verdicts.difference([-0.10, -0.15, -0.14, -0.03, -0.06, -0.06], [0.0] * 6, "psnr", starts)
+    fp32 = verdicts.difference([-0.05, -0.10, -0.09, -0.22, -0.32, -0.30], [0.0] * 6, "psnr", starts)
+    assert bf16.interval[1] < 0 and fp32.interval[1] < 0
+    assert abs(bf16.mean) < verdicts.FLOORS["psnr"] < abs(fp32.mean)
+    assert verdicts.worse(bf16) == verdicts.worse(fp32) == "holds"

@@ -4,9 +4,15 @@ A claim "A is better than B" is judged on the per-seed differences A - B (paired
 their seed, and fine-tuning runs their start checkpoint). With mean difference m over n seeds, standard error
 se = (sample std of the differences) / sqrt(n) and the 95 % t-interval m ± t(0.975, n - 1) se:
 
-- **holds** when the interval lies on the claimed side of 0 and |m| >= the metric's floor;
-- **does not hold** when it lies on the other side by as much;
+- **holds** when the interval lies on the claimed side of 0;
+- **does not hold** when it lies on the other side;
 - **within noise** otherwise (always with one seed: no interval exists).
+
+The size of a difference does not enter a directional verdict: the interval decides, and the number is printed
+beside it. An earlier rule also asked the mean to reach a floor (0.1 dB PSNR, ...), and that made verdicts flip
+between CPU kinds: the MSE sampler's PSNR loss was -0.09 dB, CI [-0.14, -0.04] in bf16 and -0.18, CI [-0.30, -0.06]
+in fp32 (docs/results/cross-cpu.md), one interval off 0 on the same side as the other, one mean either side of the
+floor. A threshold on the mean flips wherever an effect sits near it; the interval's side is what two draws share.
 
 Fine-tuning runs pair by start seed and seed: the runs that continue one pretrained model share its weights, so
 their seeds sample the fine-tuning but not the pretraining. Where the pairs come from several pretrained starts, a
@@ -14,9 +20,10 @@ difference is called only when every start's own mean difference has the sign of
 pretrained model shows and another reverses depends on the start, and is within noise.
 
 A claim of "no difference" holds when the whole interval lies within the metric's equivalence margin (ten floors)
-and comes from at least :data:`MIN_EQUIVALENCE_SEEDS` seeds, does not hold when the interval excludes 0 by more
-than a floor, and is within noise otherwise. The half-width of the interval (at least the floor) is the smallest
-difference the comparison could call at its seed count.
+and comes from at least :data:`MIN_EQUIVALENCE_SEEDS` seeds, does not hold when the interval excludes 0 and the
+mean exceeds a floor (a difference that small is "no significant difference" in the report's words), and is within
+noise otherwise. The half-width of the interval is the smallest difference the comparison could call at its seed
+count.
 
 Why three seeds for "no difference": equivalence is shown by a narrow interval, and with two seeds (1 degree of
 freedom) the interval's width is itself a lottery. The default run on three CPU set-ups (AMX and Zen 5 in bf16, AVX2
@@ -36,16 +43,20 @@ from nerfpipe.image.metrics import METRICS, metric_of
 CONFIDENCE = 0.95
 EQUIVALENCE_FLOORS = 10          # "no difference" holds inside +- this many floors
 MIN_EQUIVALENCE_SEEDS = 3        # ... from at least this many seeds
-# Differences below these are never called a difference, however small the spread (the metric registry's floors).
+# The metric registry's floors: the largest difference that is still "no difference" (the equivalence margin is
+# EQUIVALENCE_FLOORS of them).
 FLOORS = {name: m.floor for name, m in METRICS.items()}
 RULE = ("A difference between two methods is the mean over seeds of the per-seed difference (paired by seed), with "
-        "its 95 % t-interval (n - 1 degrees of freedom over n seeds). It **holds** when the interval lies on the "
-        "side the report claims and the mean is at least a floor ("
-        + ", ".join(f"{m.floor:g}{' ' + m.unit if m.unit else ''} {m.label}" for m in METRICS.values())
-        + "); it **does not hold** when the interval lies on the other side by as much; otherwise it is **within "
-        "noise**. With one seed no interval exists and every difference is within noise. \"No difference\" holds "
-        f"when the whole interval lies within {EQUIVALENCE_FLOORS} floors of 0 and comes from at least "
-        f"{MIN_EQUIVALENCE_SEEDS} seeds (two seeds' interval width is too unreliable to show agreement). "
+        "its 95 % t-interval (n - 1 degrees of freedom over n seeds). A claim that one is better **holds** when the "
+        "interval lies on the side the report claims, **does not hold** when it lies on the other side, and is "
+        "**within noise** when it contains 0; with one seed no interval exists and every difference is within "
+        "noise. The size of the difference is printed beside each verdict: a verdict says which way a difference "
+        "goes with 95 % confidence, not that it is large. \"No difference\" holds when the whole interval lies "
+        f"within {EQUIVALENCE_FLOORS} floors of 0 ("
+        + ", ".join(f"{EQUIVALENCE_FLOORS * m.floor:g}{' ' + m.unit if m.unit else ''} {m.label}"
+                    for m in METRICS.values())
+        + f") and comes from at least {MIN_EQUIVALENCE_SEEDS} seeds (two seeds' interval width is too unreliable to "
+        "show agreement), and does not hold when the interval excludes 0 and the mean exceeds a floor. "
         "\"Detectable\" is the interval's half-width: the smallest difference the comparison could call at its "
         "seed count. Fine-tuning runs pair by pretrained start and seed; from several starts a difference is called "
         "only when each start's own mean difference has the pooled mean's sign.")
@@ -86,13 +97,17 @@ class Difference:
     @property
     def detectable(self) -> float:
         """The smallest difference this comparison could call at its seed count and spread."""
-        return max(self.half_width, self.floor) if math.isfinite(self.half_width) else math.nan
+        return self.half_width
 
     @property
     def significant(self) -> bool:
-        """The interval excludes 0, the mean reaches the floor and every pretrained start agrees in sign."""
-        return (math.isfinite(self.half_width) and abs(self.mean) > self.half_width and abs(self.mean) >= self.floor
-                and self.start_consistent)
+        """The interval excludes 0 and every pretrained start agrees in sign."""
+        return math.isfinite(self.half_width) and abs(self.mean) > self.half_width and self.start_consistent
+
+    @property
+    def beyond_floor(self) -> bool:
+        """Significant and larger than a floor: a difference "no difference" cannot allow."""
+        return self.significant and abs(self.mean) >= self.floor
 
     @property
     def equivalent(self) -> bool:
@@ -141,7 +156,7 @@ def no_difference(diff: Difference) -> str:
     """The verdict on "the two do not differ"."""
     if not math.isfinite(diff.mean):
         return "not measured"
-    if diff.significant:
+    if diff.beyond_floor:
         return "does not hold"
     return "holds" if diff.equivalent else "within noise"
 
@@ -172,3 +187,17 @@ def fmt(diff: Difference, metric: str) -> str:
     lo, hi = diff.interval
     return (f"{diff.mean:+.{digits}f}{unit}, 95 % CI [{lo:+.{digits}f}, {hi:+.{digits}f}], {seeds}, detectable "
             f"{diff.detectable:.{digits}f}")
+
+
+def fmt_short(diff: Difference, metric: str) -> str:
+    """``+1.25 dB [-1.93, +4.43], 2 seeds`` (a table cell; pairs from several starts: ``6 runs, 2 starts``)."""
+    m = metric_of(metric)
+    unit, digits = f" {m.unit}" if m.unit else "", m.digits
+    if not math.isfinite(diff.mean):
+        return "n/a"
+    count = (f"{diff.n} runs, {len(diff.by_start)} starts" if diff.by_start
+             else f"{diff.n} seed{'s' if diff.n != 1 else ''}")
+    if not math.isfinite(diff.half_width):
+        return f"{diff.mean:+.{digits}f}{unit}, {count}"
+    lo, hi = diff.interval
+    return f"{diff.mean:+.{digits}f}{unit} [{lo:+.{digits}f}, {hi:+.{digits}f}], {count}"

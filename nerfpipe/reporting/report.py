@@ -10,8 +10,9 @@ from pathlib import Path
 
 from nerfpipe.config.report import ReportConfig
 from nerfpipe.evaluation import verdicts
+from nerfpipe.reporting.claims import claims_table
 from nerfpipe.reporting.inputs import Inputs
-from nerfpipe.reporting.sections import SECTIONS
+from nerfpipe.reporting.sections import SECTIONS, group_runs
 
 
 def data_summary(image_info: Path, static_info: Path, dynamic_info: Path) -> dict[str, str]:
@@ -72,6 +73,10 @@ def build_report(inp: Inputs, data: dict[str, str], cfg: ReportConfig = ReportCo
              f"they trained with: {trained}. Numbers reproduce to the bit only on the same CPU kind and precision "
              "(README, Reproducibility).", "",
              "Data: " + "; ".join(f"{k}: {v}" for k, v in data.items()) + ".", "",
+             "## Summary: the seed report's claims", "",
+             "Each claim of the seed report that this run can test, with its verdict (the sections below give the "
+             "quotes, the tables and the figures):", "",
+             *claims_table(lambda group: group_runs(inp, group), cfg.moving_floor_db), "",
              f"**How verdicts are reached.** {verdicts.RULE}", "",
              "![scenes](figures/scenes.png)", ""]
     number = 0

@@ -202,6 +202,11 @@ def _ft_runs(inp: Inputs) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def group_runs(inp: Inputs, group: str) -> pd.DataFrame:
+    """The per-run metrics of a group (fine-tuning: each run at its last evaluation, named ``<model>-<sampler>``)."""
+    return _ft_runs(inp) if group == "finetune" else inp.runs(group)
+
+
 def finetune_section(inp: Inputs, moving_floor_db: float | None = None) -> list[str]:
     t = inp.table("finetune")
     if t is None:
