@@ -47,12 +47,18 @@ class RecordingMapping(Mapping):
         return len(self._data)
 
 
-def stage_records(repo: Path) -> list[dict]:
+def _stages_of(r, repo: Path, dvcfile: str) -> list:
+    """The stages of one dvc.yaml of the repo (the index holds every profile's too)."""
+    target = (Path(repo) / dvcfile).resolve()
+    return [stage for stage in r.index.stages if Path(stage.path).resolve() == target]
+
+
+def stage_records(repo: Path, dvcfile: str = "dvc.yaml") -> list[dict]:
     """Every stage of ``repo``'s dvc.yaml (foreach / matrix expanded): name, cmd, file deps and params."""
     from dvc.repo import Repo
     out = []
     with Repo(str(repo)) as r:
-        for stage in r.index.stages:
+        for stage in _stages_of(r, repo, dvcfile):
             deps, params = [], []
             for dep in stage.deps:
                 if hasattr(dep, "params") and dep.def_path.endswith("params.yaml"):
@@ -67,7 +73,8 @@ def stage_outputs(repo: Path) -> list[tuple[str, str]]:
     """(stage, path) for every out, metric and plot of every stage of ``repo``'s dvc.yaml (expanded)."""
     from dvc.repo import Repo
     with Repo(str(repo)) as r:
-        return [(stage.name, out.def_path.rstrip("/")) for stage in r.index.stages for out in stage.outs]
+        return [(stage.name, out.def_path.rstrip("/")) for stage in _stages_of(r, repo, "dvc.yaml")
+                for out in stage.outs]
 
 
 RESULT_FOLDERS = ("metrics", "reports")
@@ -78,7 +85,7 @@ def orphan_results(repo: Path) -> list[str]:
     candidate): they would show in `dvc metrics show` and in directory deps although no `dvc repro` makes them."""
     from dvc.repo import Repo
     with Repo(str(repo)) as r:
-        outs = [out.def_path.rstrip("/") for stage in r.index.stages for out in stage.outs]
+        outs = [out.def_path.rstrip("/") for stage in _stages_of(r, repo, "dvc.yaml") for out in stage.outs]
     problems = []
     for folder in RESULT_FOLDERS:
         for path in sorted((repo / folder).rglob("*")):
@@ -301,12 +308,68 @@ def write_deps(repo: Path) -> list[str]:
     return changed
 
 
+# ------------------------------------------------------------------------------------------------------- profiles
+
+PROFILES = "profiles"
+PROFILE_HEADER = """# Generated from the repository's dvc.yaml by `python -m tests.dvc_checks --write-deps` (edit that one): the same
+# stages, run in this folder with this folder's params.yaml, so every output (data/, runs/, metrics/, reports/, the
+# lock) lands here; the code is the repository's, {up} up (PYTHONPATH), and the code deps point there.
+"""
+
+
+def profile_dirs(repo: Path) -> list[Path]:
+    """The pipeline's profiles: the folders under profiles/ that hold a params.yaml."""
+    return sorted(p.parent for p in (Path(repo) / PROFILES).glob("*/params.yaml"))
+
+
+def profile_pipeline(root: str, up: str) -> str:
+    """The root dvc.yaml's text as a profile ``up`` (e.g. ``../..``) below the root runs it: its stage commands
+    find the code through PYTHONPATH and its code deps point up; every other path stays the profile's own."""
+    body = root[root.index("\nstages:") + 1:]
+    lines = []
+    for line in body.splitlines():
+        line = re.sub(r"^(\s+)cmd: python -m ", rf"\1cmd: PYTHONPATH={up} python -m ", line)
+        line = re.sub(r"^(\s+)- (stages|nerfpipe)/", rf"\1- {up}/\2/", line)
+        lines.append(line)
+    return PROFILE_HEADER.format(up=up) + "\n" + "\n".join(lines) + "\n"
+
+
+def profile_up(repo: Path, profile: Path) -> str:
+    return "/".join([".."] * len(Path(profile).resolve().relative_to(Path(repo).resolve()).parts))
+
+
+def profile_problems(repo: Path) -> list[str]:
+    """Profiles whose dvc.yaml is not the root's as :func:`profile_pipeline` writes it."""
+    repo = Path(repo).resolve()
+    root = (repo / "dvc.yaml").read_text()
+    problems = []
+    for profile in profile_dirs(repo):
+        path = profile / "dvc.yaml"
+        if not path.is_file() or path.read_text() != profile_pipeline(root, profile_up(repo, profile)):
+            problems.append(f"{path.relative_to(repo)}: not the root dvc.yaml's stages (python -m tests.dvc_checks "
+                            f"--write-deps rewrites it)")
+    return problems
+
+
+def write_profiles(repo: Path) -> list[str]:
+    """Rewrite every profile's dvc.yaml from the root's; returns the profiles whose file changed."""
+    repo = Path(repo).resolve()
+    root = (repo / "dvc.yaml").read_text()
+    changed = []
+    for profile in profile_dirs(repo):
+        path, new = profile / "dvc.yaml", profile_pipeline(root, profile_up(repo, profile))
+        if not path.is_file() or path.read_text() != new:
+            path.write_text(new)
+            changed.append(str(profile.relative_to(repo)))
+    return changed
+
+
 _STAGE = re.compile(r"^  ([a-z_0-9]+):\s*$")
 _CMD = re.compile(r"^\s+cmd: python -m (stages\.[a-z_0-9]+)")
 _CODE_DEP = re.compile(r"^(\s+)- (?:stages|nerfpipe)/")
 
 
-USAGE = """usage: python -m tests.dvc_checks --write-deps   (rewrites the code deps of dvc.yaml)
+USAGE = """usage: python -m tests.dvc_checks --write-deps   (rewrites the code deps of dvc.yaml and the profiles')
        python -m tests.dvc_checks --lock          (the committed results and deps match dvc.lock)"""
 
 
@@ -314,6 +377,7 @@ if __name__ == "__main__":
     root = Path(__file__).resolve().parents[1]
     if sys.argv[1:] == ["--write-deps"]:
         print("code deps rewritten:", ", ".join(write_deps(root)) or "none")
+        print("profiles rewritten:", ", ".join(write_profiles(root)) or "none")
     elif sys.argv[1:] == ["--lock"]:
         found = lock_problems(root)
         print("\n".join(found) or "dvc.lock matches every committed result and dep")

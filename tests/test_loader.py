@@ -10,7 +10,15 @@ import pytest
 
 from nerfpipe.config.scenes import DynamicSceneConfig, StaticSceneConfig
 from nerfpipe.core.params import ConfigError, build
-from nerfpipe.data.loader import SceneError, area_resize, file_split_for, load_scene, resize_rgba, resolve_scene_root
+from nerfpipe.data.loader import (
+    SceneError,
+    area_resize,
+    file_split_for,
+    load_scene,
+    resize_rgba,
+    resolve_scene_root,
+    spread,
+)
 
 CAX = 0.6911112070083618
 DNERF_SCENES = ("bouncingballs", "hellwarrior", "hook", "jumpingjacks", "lego", "mutant", "standup", "trex")
@@ -99,6 +107,9 @@ def test_frame_selection_and_test_split(scene):
     d = load_scene(root, "train", indices=[2, 0])
     assert d.frame_indices == (2, 0) and np.allclose(d.times, [1.0, 0.0])
     assert len(load_scene(root, "train", max_frames=2)) == 2
+    n = len(load_scene(root, "train"))
+    ends = load_scene(root, "train", spread_frames=2)              # spread over the split: its first and last
+    assert ends.frame_indices == (0, n - 1)
     assert file_split_for("test", "val") == "val" and file_split_for("test") == "test"
     assert file_split_for("train", "val") == "train"
     v = load_scene(root, "test", test_split="val")
@@ -321,3 +332,13 @@ def test_unparsable_json_names_the_file(scene):
     (root / "transforms_val.json").write_text("{ not json")
     with pytest.raises(SceneError, match=r"transforms_val.json: not valid JSON"):
         load_scene(root, "val")
+
+
+def test_spread_views_cover_the_split_evenly():
+    """50 of lego's 200 test views (which circle the object): 0 and 199 among them, 4 or 5 apart, all distinct."""
+    idx = spread(200, 50)
+    assert len(set(idx)) == 50 and idx[0] == 0 and idx[-1] == 199
+    assert set(np.diff(idx).tolist()) <= {4, 5}
+    assert spread(11, 50) == list(range(11)) and spread(7, 1) == [0] and spread(7, 3) == [0, 3, 6]
+    with pytest.raises(SceneError, match="spread_frames must be >= 1"):
+        spread(7, 0)

@@ -52,7 +52,7 @@ BAD_PARAMS = [
     ("weightmaps.delta.model", "tnerf", r"weightmaps\.delta\.model: 'tnerf' is a 'tnerf' field without a deformation"),
     ("finetune.start_seeds", [0, 7],
      r"finetune\.start_seeds\[1\]: 7 is not a pretrained seed \(pretrain\.seeds\); defined: 0, 1"),
-    ("finetune.start_seeds", "zero", r"finetune\.start_seeds: got 'zero', expected a non-empty list of integers >= 0"),
+    ("finetune.start_seeds", "zero", r"finetune\.start_seeds: got 'zero', expected a list of an integer"),
     ("finetune.start_seeds", [0, 0], r"finetune\.start_seeds: \[0, 0\] has repeated entries"),
     ("stability.static", ["dnerf"], r"stability\.static\[0\]: 'dnerf' is not a member of train_static"),
     ("pretrain.models.dnerf.deform_width", None, r"pretrain\.models\.dnerf\.deform_width: missing; field .dnerf. needs it"),

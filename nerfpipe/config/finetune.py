@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from nerfpipe.config.nerf import check_crop
-from nerfpipe.core.params import ConfigError, Precision, section, spec
+from nerfpipe.core.params import ConfigError, Precision, load_list, spec
 from nerfpipe.image.metrics import perceptual_names
 from nerfpipe.nerf.pixel_samplers import SAMPLERS
 
@@ -18,14 +18,7 @@ ThresholdMethod = Literal["otsu", "quantile", "absolute"]
 def load_start_seeds(params) -> tuple[int, ...]:
     """``finetune.start_seeds``: the pretrained seeds that the fine-tuning runs continue, each guided by its own
     weight maps; ``finetune.seeds`` are each start's runs' own seeds (their pixel draws and point jitter)."""
-    value = section(params, "finetune.start_seeds")
-    if (not isinstance(value, list) or not value
-            or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in value)):
-        raise ConfigError(f"finetune.start_seeds: got {value!r}, expected a non-empty list of integers >= 0 (seeds of "
-                          "pretrain.seeds)")
-    if len(set(value)) != len(value):
-        raise ConfigError(f"finetune.start_seeds: {value} has repeated entries")
-    return tuple(value)
+    return load_list("finetune.start_seeds", params, int)      # check_params: each one a seed of pretrain.seeds
 
 
 @dataclass(frozen=True)
@@ -160,7 +153,7 @@ def eval_steps(eval_at: tuple[float, ...], pretrain_steps: int, key_path: str = 
 @dataclass(frozen=True)
 class EvalFinetuneConfig:
     """``eval_finetune``: how the model each fine-tuning run kept at every evaluation step is scored (precision,
-    chunk, all test frames or the first ``max_views``; the perceptual metrics beside PSNR / SSIM), the test frame of
+    chunk, all test frames or ``max_views`` spread over the split; the perceptual metrics beside PSNR / SSIM), the test frame of
     the figures, and the side of the square around the moving part (figures and ``*_moving`` metrics; centred on the
     frame where the scene has no motion masks). None of it retrains a fine-tuning run."""
     precision: Precision = "auto"

@@ -154,7 +154,7 @@ def check_crop(perceptual: tuple[str, ...], crop: int, path: str) -> None:
 class EvalConfig:
     precision: Precision = "auto"
     chunk: int = spec(8192, lo=64, hi=1 << 22)
-    max_views: int = spec(0, lo=0)                # 0 = every test view
+    max_views: int = spec(0, lo=0)                # 0 = every test view; N: N spread over the split
     gif_frames: int = spec(24, lo=0, hi=360)      # turntable / time-sweep GIF frames; 0 = none
     gif_resolution: int = spec(100, lo=8, hi=800)
     perceptual: tuple[str, ...] = spec((), choices=perceptual_names)   # beside PSNR / SSIM (the metric registry's)

@@ -221,16 +221,27 @@ def _image_size(path: Path) -> tuple[int, int]:
     return int(props.shape[0]), int(props.shape[1])
 
 
+def spread(n: int, k: int) -> list[int]:
+    """``min(k, n)`` distinct indices into ``range(n)``, evenly spaced, 0 and n - 1 among them (k >= 2)."""
+    if k < 1:
+        raise SceneError(f"spread_frames must be >= 1, got {k!r}")
+    if k >= n:
+        return list(range(n))
+    return [round(i * (n - 1) / (k - 1)) for i in range(k)] if k > 1 else [0]
+
+
 def load_scene(root: str | Path, split: str, *, resolution: int | None = None, white_background: bool = True,
                test_split: str = "test", indices: Sequence[int] | None = None,
-               max_frames: int | None = None, require_time: bool = False, load_masks: bool = True,
-               near: float = DEFAULT_NEAR, far: float = DEFAULT_FAR) -> SceneData:
+               max_frames: int | None = None, spread_frames: int | None = None, require_time: bool = False,
+               load_masks: bool = True, near: float = DEFAULT_NEAR, far: float = DEFAULT_FAR) -> SceneData:
     """Load logical ``split`` ("train" | "val" | "test") of a Blender / D-NeRF scene.
 
     resolution: output width in pixels (height keeps the aspect ratio); None keeps the native size.
       Downsampling is an exact area average in premultiplied alpha; the focal length is scaled.
     test_split: which file split "test" reads ("test", or "val" for the D-NeRF lego).
     indices / max_frames: load only these frames (indices into the JSON's frame list) / the first ones.
+    spread_frames: that many frames evenly spread over the split, its first and last included (a test subset that
+      covers every side of the object: lego's 200 test views circle it).
     require_time: every frame must carry "time" (a dynamic scene).
     white_background: composite on white ``rgb*a + (1-a)``; False composites on black (``rgb*a``).
     """
@@ -251,6 +262,8 @@ def load_scene(root: str | Path, split: str, *, resolution: int | None = None, w
         if max_frames < 1:
             raise SceneError(f"max_frames must be >= 1, got {max_frames!r}")
         idx = idx[:max_frames]
+    if spread_frames is not None:
+        idx = [idx[i] for i in spread(len(idx), spread_frames)]
     if not idx:
         raise SceneError(f"{json_path}: no frames selected")
     # file_path + ".png" (unpadded train/val and padded test names of the D-NeRF lego both just work)

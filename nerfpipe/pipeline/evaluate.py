@@ -44,7 +44,7 @@ def evaluate_group(group: str, cfg: GroupEval) -> dict:
     g = TRAINING_GROUPS[group]
     names, seeds, ev, title = cfg.names, cfg.seeds, cfg.eval, TITLES[group]
     test = load_split(cfg.data, paths.scene_dir(group), "test", dynamic=group == "dynamic",
-                      max_frames=ev.max_views or None)
+                      spread_frames=ev.max_views or None)
     device = pick_device()
     results, first_views, worst = {}, {}, {}
     for name in names:
@@ -133,7 +133,7 @@ def score_finetune_run(run_dir, steps: tuple[int, ...], test, device, ev: EvalFi
     scores, frames = {}, {}
     for step in steps:
         model, info = load_model(snapshot_file(run_dir, step), device)
-        res, views = score_model(model, test, device, precision=ev.precision, chunk=ev.chunk, max_views=ev.max_views,
+        res, views = score_model(model, test, device, precision=ev.precision, chunk=ev.chunk,
                                  perceptual=ev.perceptual, crop=ev.crop)
         scores[str(step)] = {**{k: v for k, v in res.items() if k not in NOT_TABULATED}, **run["steps"][str(step)]}
         frames[step] = views["rgb"][min(ev.frame, len(views["rgb"]) - 1)]
@@ -147,7 +147,8 @@ def evaluate_finetune(cfg: FinetuneEval) -> None:
     """Every fine-tuning run's kept models scored on the test frames (``metrics/finetune/<run>.json``), the table
     ``reports/tables/finetune.csv`` (mean and std over seeds at every evaluation step, and each guided sampler's
     paired difference to uniform) and figures under ``reports/figures/finetune/``."""
-    test = load_split(cfg.data, paths.scene_dir("dynamic"), "test", dynamic=True)
+    test = load_split(cfg.data, paths.scene_dir("dynamic"), "test", dynamic=True,
+                      spread_frames=cfg.eval.max_views or None)
     device = pick_device()
     records, frames = {}, {}
     for m, s in cfg.runs:

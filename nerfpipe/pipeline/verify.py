@@ -101,7 +101,7 @@ def score_runs(stages: list[str], root: Path) -> dict[str, dict]:
             group = SCORED[kind]
             cfg, g = group_eval(params, group), TRAINING_GROUPS[group]
             test = load_split(cfg.data, paths.scene_dir(group), "test", dynamic=group == "dynamic",
-                              max_frames=cfg.eval.max_views or None)
+                              spread_frames=cfg.eval.max_views or None)
             layout = RunLayout.of(g.stage, member, seed)
             res, _ = evaluate_run(layout.out, test, pick_device(), precision=cfg.eval.precision,
                                   chunk=cfg.eval.chunk, perceptual=cfg.eval.perceptual, crop=cfg.eval.crop)

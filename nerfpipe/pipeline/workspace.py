@@ -14,15 +14,27 @@ GENERATED = {".git", ".venv", *(str(p) for p in (paths.DATA, paths.RUNS, paths.L
              "__pycache__"}
 
 
+PROFILES = Path("profiles")                    # a folder per profile: its own params.yaml, dvc.yaml and outputs
+
+
+def _skip(folder: str, names: list[str]) -> set[str]:
+    """What a copy leaves out of ``folder``: caches, and a profile's generated outputs and lock."""
+    skip = {n for n in names if n in ("__pycache__", "tmp", "cache")}
+    if Path(folder).parent.name == PROFILES.name:
+        skip |= {n for n in names if n in GENERATED or n == "dvc.lock"}
+    return skip
+
+
 def copy_workspace(src: str | Path, dest: str | Path) -> Path:
-    """Copy ``src`` to ``dest`` without generated folders or ``dvc.lock``, and make it a fresh git repo."""
+    """Copy ``src`` to ``dest`` without generated folders or ``dvc.lock`` (its profiles' neither), and make it a
+    fresh git repo."""
     src, dest = Path(src), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     for item in src.iterdir():
         if item.name in GENERATED or item.name.endswith(".egg-info"):
             continue
         if item.is_dir():
-            shutil.copytree(item, dest / item.name, ignore=shutil.ignore_patterns("__pycache__", "tmp", "cache"))
+            shutil.copytree(item, dest / item.name, ignore=_skip)
         else:
             shutil.copy2(item, dest / item.name)
     (dest / "dvc.lock").unlink(missing_ok=True)
