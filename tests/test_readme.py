@@ -1,11 +1,11 @@
-"""README.md's claims table is the committed report's, copied by nerfpipe.reporting.readme: never typed, so it
+"""README.md's claims table is the committed report's, copied by nerfpipe.pipeline.readme: never typed, so it
 cannot drift from the results."""
 from pathlib import Path
 
 import pytest
 
+from nerfpipe.pipeline.readme import claims_block, synced
 from nerfpipe.reporting.claims import TABLE_BEGIN, TABLE_END
-from nerfpipe.reporting.readme import claims_block, synced
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_the_readme_shows_the_committed_reports_claims_table():
     readme, report = (ROOT / "README.md").read_text(), (ROOT / "reports" / "report.md").read_text()
     assert claims_block(readme, "README.md") == claims_block(report, "reports/report.md"), (
-        "README.md's claims table differs from reports/report.md's: run `python -m nerfpipe.reporting.readme`")
+        "README.md's claims table differs from reports/report.md's: run `python -m nerfpipe.pipeline.readme`")
 
 
 def test_a_changed_verdict_is_a_drift_that_the_copy_repairs():

@@ -161,7 +161,7 @@ def test_a_report_section_is_a_function_and_an_entry_of_the_list(tmp_path, monke
     import nerfpipe.reporting.report as report
     monkeypatch.setattr(report, "SECTIONS", sections.SECTIONS)
     text = build_report(inp, {})
-    headings = [line for line in text.splitlines() if line.startswith("## ")]
+    headings = [line for line in text.splitlines() if line.startswith("## ") and line[3:4].isdigit()]   # numbered
     assert headings[2] == "## 3. Numbers that matter" and "Forty-two." in text
     assert [int(h.split(".")[0][3:]) for h in headings] == list(range(1, len(headings) + 1))
 

@@ -10,7 +10,7 @@ import pandas as pd
 from nerfpipe.evaluation import verdicts
 from nerfpipe.evaluation.claims import CLAIMS, NAME_COLUMN, Chain, Claim, Comparison, Judgement, Worst, judge
 
-# The claims table sits between these in reports/report.md and in README.md (nerfpipe.reporting.readme copies it).
+# The claims table sits between these in reports/report.md and in README.md (nerfpipe.pipeline.readme copies it).
 TABLE_BEGIN, TABLE_END = "<!-- claims-table:begin -->", "<!-- claims-table:end -->"
 
 

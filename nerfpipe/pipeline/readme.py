@@ -1,5 +1,5 @@
 """README.md's results table is the report's claims table, copied, never typed: ``python -m
-nerfpipe.reporting.readme`` replaces README's block between the claims-table markers with reports/report.md's, and
+nerfpipe.pipeline.readme`` replaces README's block between the claims-table markers with reports/report.md's, and
 tests/test_readme.py fails when the two differ (after a `dvc repro` that changed a verdict, run this)."""
 from __future__ import annotations
 
