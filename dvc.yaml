@@ -123,6 +123,7 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/reporting/figures.py
       - nerfpipe/reporting/fit2d.py
+      - nerfpipe/reporting/labels.py
       - nerfpipe/reporting/style.py
       - nerfpipe/training/logs.py
       - data/image
@@ -197,6 +198,7 @@ stages:
       candidate: ${capacity.static.candidates}
     cmd: python -m stages.capacity --group static --candidate ${item.candidate}
     params:
+      - eval_static.max_views
       - capacity.steps
       - capacity.seed
       - capacity.static.member
@@ -237,6 +239,7 @@ stages:
       candidate: ${capacity.dynamic.candidates}
     cmd: python -m stages.capacity --group dynamic --candidate ${item.candidate}
     params:
+      - eval_pretrain.max_views
       - capacity.steps
       - capacity.seed
       - capacity.dynamic.member
@@ -379,6 +382,7 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/reporting/figures.py
       - nerfpipe/reporting/finetune.py
+      - nerfpipe/reporting/labels.py
       - nerfpipe/reporting/style.py
       - nerfpipe/training/logs.py
       - data/scenes/static
@@ -463,6 +467,7 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/reporting/figures.py
       - nerfpipe/reporting/finetune.py
+      - nerfpipe/reporting/labels.py
       - nerfpipe/reporting/style.py
       - nerfpipe/training/logs.py
       - data/scenes/dynamic
@@ -713,11 +718,13 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/reporting/figures.py
       - nerfpipe/reporting/finetune.py
+      - nerfpipe/reporting/labels.py
       - nerfpipe/reporting/style.py
       - nerfpipe/training/logs.py
       - data/scenes/dynamic
       - runs/finetune
       - runs/weightmaps
+      - runs/pretrain
       - data/params.ok
     metrics:
       - metrics/finetune:
@@ -836,7 +843,9 @@ stages:
       - nerfpipe/pipeline/paths.py
       - nerfpipe/pipeline/report.py
       - nerfpipe/reporting/claims.py
+      - nerfpipe/reporting/front.py
       - nerfpipe/reporting/inputs.py
+      - nerfpipe/reporting/labels.py
       - nerfpipe/reporting/markdown.py
       - nerfpipe/reporting/overview.py
       - nerfpipe/reporting/report.py

@@ -2,8 +2,8 @@
 # the keys it reads, so editing a knob reruns just its dependents. Every knob that shapes a result is here: a stage
 # refuses to run on a code default (docs/CONVENTIONS.md). `seeds` lists are expanded by dvc.yaml's `matrix`.
 # Budgets (steps, rays, image size) are sized for the report's claims to be testable
-# (docs/results/dynamic-defaults.md, docs/results/budget.md): `dvc repro` takes 19 minutes on 2 Zen 5 cores in bf16,
-# 30 in fp32 on their AVX2 kernels (about 31 estimated on 2 AMX cores, 45 on 2 AVX2-only cores).
+# (docs/results/dynamic-defaults.md, docs/results/budget.md); the time of a run on each machine: README, Speed.
+# profiles/lego/params.yaml is the same pipeline on the report's own data.
 
 data:
   image: astronaut          # a skimage.data name (astronaut, camera, coffee, ...) or an image path
@@ -97,7 +97,7 @@ nerf:                       # shared by both NeRF training groups (train_static,
 train_static:
   seeds: [0, 1, 2, 3, 4]    # five: with two (1 degree of freedom) the interval's width is a lottery (docs/results/cross-cpu.md)
   train:                    # over nerf.train
-    steps: 2500             # nerf5d >= 24 dB on the test views at 64 px (400 steps: 17.5, blobs)
+    steps: 1500             # nerf5d 23.4-24.0 dB val at 64 px (2500: 24.2-24.8; 400: 17.5, blobs); 1500 fits the budget
     eval_every: 250         # and a collapsed run stops at step 500 (nerf.train.stop_collapsed_after)
     checkpoint_every: 500
   defaults:                 # over nerf.field; a variant's own keys win
@@ -213,6 +213,8 @@ eval_finetune:              # scores the model each fine-tuning run kept at ever
   frame: 0                  # the test frame of the figures
   crop: 48                  # side of the crop around the moving part (px): figures and the *_moving metrics
   perceptual: [msssim, detail]   # beside PSNR / SSIM, at every evaluation step
+  region: []                # real data (no motion masks): [row, column] fractions of the frame where the
+                            # crop square stands in for the moving part (profiles/lego: the shovel)
 
 stability:                  # where methods fail: short runs with the learning rate (and its final value) scaled
   steps: 100

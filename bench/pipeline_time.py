@@ -1,7 +1,7 @@
 """The default pipeline's wall time, stage by stage: runs ``dvc repro`` (by default ``--force``, so every stage runs)
 and times each stage from the moment DVC starts it to the moment it starts the next one (or finishes).
 
-    python -m bench.pipeline_time [--no-force] [--out bench/results/pipeline_time.json]
+    python -m bench.pipeline_time [--no-force] [--profile profiles/lego] [--out bench/results/pipeline_time.json]
 
 Prints a table by stage family (``train_static@nerf5d-0`` counts under ``train_static``) and writes every stage's
 seconds to --out, with the date, the git revision it ran (``-dirty`` where the tree had edits) and the machine
@@ -53,7 +53,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--no-force", action="store_true", help="only the stages that are stale (plain `dvc repro`)")
     ap.add_argument("--out", default=str(REPO / "bench/results/pipeline_time.json"))
+    ap.add_argument("--profile", default="", help="a profile's folder (e.g. profiles/lego): run its pipeline there")
     args = ap.parse_args()
+    where = REPO / args.profile
     path = str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", "")   # the stages' `python` too
     dvc = shutil.which("dvc", path=path)
     if dvc is None:
@@ -68,7 +70,7 @@ def main() -> None:
     partial = Path(args.out).with_suffix(".partial.json")    # the stages finished so far, should the run stop
     partial.parent.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    proc = subprocess.Popen(cmd, cwd=where, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             bufsize=1)
     assert proc.stdout is not None
     for line in proc.stdout:
@@ -99,7 +101,7 @@ def main() -> None:
         print(f"| {name} | {f['stages']} ({f['ran']}) | {f['seconds']:.0f} | {100 * f['seconds'] / total:.0f} % |")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"command": " ".join(cmd[1:]), "exit_code": rc, "total_seconds": total,
+    out.write_text(json.dumps({"command": " ".join(cmd[1:]), "profile": args.profile or None, "exit_code": rc, "total_seconds": total,
                                "date": time.strftime("%Y-%m-%d", time.gmtime()), "revision": revision,
                                "cpu_count": os.cpu_count(), "machine": platform.processor() or platform.machine(),
                                **machine, "families": by_family, "stages": stages}, indent=1))

@@ -107,17 +107,25 @@ def _report_scale_overrides() -> list[tuple[str, object]]:
     """The `-S key=value` pairs of the Makefile's REPORT_SCALE, values parsed as DVC does (YAML)."""
     import re
     block = re.search(r"^REPORT_SCALE := (.*?)\n\n", (REPO / "Makefile").read_text(), re.S | re.M).group(1)
-    return [(k, yaml.safe_load(v)) for k, v in re.findall(r"-S '([^=']+)=([^']*)'", block)]
+    pairs = re.findall(r"-S '([^=':]+):([^=']+)=([^']*)'", block)
+    assert len(pairs) == block.count("-S "), "every -S names its params file (DVC reads a bare key from the root's)"
+    assert {f for f, _, _ in pairs} == {"profiles/lego/params.yaml"}
+    return [(k, yaml.safe_load(v)) for _, k, v in pairs]
 
 
-def test_make_report_scale_sets_the_reports_network_and_schedule_and_passes_the_checks():
+def test_make_report_scale_sets_the_reports_network_and_schedule_on_the_lego_profile(monkeypatch):
+    if not (REPO.parent / "shared" / "datasets" / "dnerf" / "lego").is_dir():
+        pytest.skip("../shared/datasets (the real lego scenes the profile reads) is absent")
+    monkeypatch.chdir(REPO / "profiles" / "lego")            # its data paths are relative to its folder
     from nerfpipe.config.finetune import eval_steps
     from nerfpipe.config.nerf import member_run
     from nerfpipe.config.pipeline import check_all
     from nerfpipe.core.params import load_params
-    params = load_params(REPO / "params.yaml")
+    params = load_params(REPO / "profiles" / "lego" / "params.yaml")       # the target runs in that folder
+    assert "nerf_synthetic/lego" in params["data"]["static"]["source"] and params["data"]["static"]["resolution"] == 400
+    assert "dnerf/lego" in params["data"]["dynamic"]["source"]
     overrides = _report_scale_overrides()
-    assert len(overrides) >= 13
+    assert len(overrides) >= 20
     for key, value in overrides:
         *parents, leaf = key.split(".")
         node = params
@@ -126,14 +134,18 @@ def test_make_report_scale_sets_the_reports_network_and_schedule_and_passes_the_
         node[leaf] = value
     check_all(params)
     static = member_run(params, "static", "nerf5d")
+    tnerf = member_run(params, "dynamic", "tnerf")
     dnerf = member_run(params, "dynamic", "dnerf")
-    for field in (static.field, dnerf.field):
-        assert (field.depth, field.width, tuple(field.skips)) == (8, 256, (4,))
+    for field in (static.field, tnerf.field, dnerf.field):
+        assert (field.depth, field.width, tuple(field.skips), field.sigma_activation) == (8, 256, (4,), "relu")
         assert (field.point_sampler, field.n_coarse, field.n_fine, field.fine_network) == ("hierarchical", 64, 128,
                                                                                            True)
     assert (dnerf.field.deform_depth, dnerf.field.deform_width, tuple(dnerf.field.deform_skips)) == (8, 256, (4,))
-    assert dnerf.train.steps == 50_000 and static.train.steps == 10_000
-    assert eval_steps(tuple(params["finetune"]["eval_at"]), dnerf.train.steps) == (100_000, 140_000, 190_000)
+    assert (dnerf.field.time_freqs, dnerf.field.deform_head_init, dnerf.field.lr_scale) == (10, "uniform", 1.0)
+    assert dnerf.train.steps == 50_000 and static.train.steps == 140_000
+    steps = eval_steps(tuple(params["finetune"]["eval_at"]), dnerf.train.steps)
+    assert steps == (100_000, 140_000, 190_000, 200_000)
+    assert steps[-1] - dnerf.train.steps == 150_000          # the delta run's guided steps (Sec. 6)
 
 
 def test_the_colour_masks_model_must_be_pretrained_where_a_colour_mask_is_scored():

@@ -48,3 +48,26 @@ def test_a_killed_mse_finetuning_run_resumes_to_the_same_weights_and_snapshots(t
     _, final = _weights(tmp_path / "full")
     assert not all(torch.equal(p, q) for p, q in zip(early, last))     # a snapshot is its step's model
     assert all(torch.equal(p, q) for p, q in zip(last, final))         # the last snapshot is the final model
+
+
+def test_a_region_marks_the_crop_square_as_the_moving_part_of_real_frames():
+    from nerfpipe.pipeline.evaluate import region_masks
+    masks = region_masks(2, 10, 20, (0.5, 0.25), 4)          # centre (5, 5): rows 3..6, columns 3..6
+    assert masks.shape == (2, 10, 20) and masks.sum() == 2 * 16
+    rows, cols = masks[1].nonzero()
+    assert (rows.min(), rows.max(), cols.min(), cols.max()) == (3, 6, 3, 6)
+    edge = region_masks(1, 10, 20, (1.0, 1.0), 4)[0]          # kept inside the frame
+    rows, cols = edge.nonzero()
+    assert (rows.min(), rows.max(), cols.min(), cols.max()) == (6, 9, 16, 19)
+
+
+def test_a_region_must_be_a_row_and_a_column_inside_the_frame():
+    import pytest
+
+    from nerfpipe.config.finetune import EvalFinetuneConfig
+    from nerfpipe.core.params import ConfigError, load_section
+    base = {"precision": "auto", "chunk": 64, "max_views": 0, "frame": 0, "crop": 48, "perceptual": []}
+    assert load_section(EvalFinetuneConfig, "eval_finetune", {"eval_finetune": {**base, "region": []}}).region == ()
+    for bad in ([0.5], [0.5, 1.5]):
+        with pytest.raises(ConfigError, match=r"eval_finetune\.region: got .*give \[\] or \[row, column\]"):
+            load_section(EvalFinetuneConfig, "eval_finetune", {"eval_finetune": {**base, "region": bad}})

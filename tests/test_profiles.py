@@ -41,7 +41,8 @@ def test_a_stale_profile_is_named_and_rewritten(tmp_path):
     assert dvc_checks.profile_problems(repo) == [] and dvc_checks.write_profiles(repo) == []
     root = repo / "dvc.yaml"
     root.write_text(root.read_text().replace("      - nerfpipe/nerf\n", "", 1))      # the root moved on
-    assert len(dvc_checks.profile_problems(repo)) == 1
+    assert [p for p in dvc_checks.profile_problems(repo) if "profiles/demo/" in p] == [
+        "profiles/demo/dvc.yaml: not the root dvc.yaml's stages (python -m tests.dvc_checks --write-deps rewrites it)"]
 
 
 def test_the_committed_profiles_follow_the_root_pipeline():
@@ -69,3 +70,35 @@ def test_a_profile_keeps_its_outputs_and_lock_in_its_folder(tmp_path):
     scoring.write_text(scoring.read_text() + "\n# an edit\n")
     stale = json.loads(dvc(profile, "status", "eval_static", "--json").stdout)
     assert "eval_static" in stale, stale
+
+
+OVERRIDE_MAPS = ("train_static.train", "train_static.defaults", "pretrain.train", "pretrain.defaults")
+
+
+def _keys(node, prefix=""):
+    """Every key path of a params tree, members' override maps excluded (a member may set any field key)."""
+    if not isinstance(node, dict):
+        return set()
+    out = set()
+    for k, v in node.items():
+        path = f"{prefix}{k}"
+        out.add(path)
+        # override maps: a member, or a group's train / defaults over nerf.train / nerf.field, may set any key
+        if path not in OVERRIDE_MAPS and not path.endswith(("variants", "models", "candidates", "configs")):
+            out |= _keys(v, path + ".")
+    return out
+
+
+@pytest.mark.parametrize("profile", dvc_checks.profile_dirs(REPO), ids=lambda p: p.name)
+def test_a_committed_profile_has_the_roots_keys_and_passes_every_check_in_its_folder(profile, monkeypatch):
+    import yaml as _yaml
+
+    from nerfpipe.config.pipeline import check_all
+    from nerfpipe.core.params import load_params
+    root_keys = _keys(_yaml.safe_load((REPO / "params.yaml").read_text()))
+    mine = _keys(_yaml.safe_load((profile / "params.yaml").read_text()))
+    assert sorted(root_keys - mine) == [] and sorted(mine - root_keys) == []
+    if not (REPO.parent / "shared" / "datasets").is_dir():
+        pytest.skip("../shared/datasets (the real scenes a profile may read) is absent")
+    monkeypatch.chdir(profile)                   # data paths are relative to the profile's folder
+    check_all(load_params(profile / "params.yaml"))

@@ -46,8 +46,9 @@ def test_table1_of_the_report_stands_beside_ours_in_both_conventions(tmp_path):
                     "w256": (25.0, 25.1), "f2": (24.0, 24.2), "f5": (30.0, 30.1), "nope": (18.0, 18.2)})
     text = build_report(inp, {})
     l5 = TABLE1["l5"]
-    assert f"{l5.psnr_report:.2f} | {l5.psnr_report - REPORT_PSNR_OFFSET_DB:.2f}" in text      # 80.08 | 31.95
-    assert f"| {31.05 - l5.psnr:.2f} |" in text                                                # ours minus theirs
+    # the seed's standard PSNR (31.95), then ours minus theirs; its peak-255 value (80.08) in the last column
+    assert f"| {l5.psnr_report - REPORT_PSNR_OFFSET_DB:.2f} | {31.05 - l5.psnr:.2f} |" in text
+    assert f"| {l5.psnr_report:.2f} |" in text
     # verdicts against the spread: 3 < 4 holds clearly, 4 < 5 is within noise, so the chain is within noise
     assert "- more layers (3 < 4 < 5 at width 1024): **within noise**" in text
     assert "- more width (64 < 256 < 1024 at 4 layers): **holds**" in text
@@ -209,8 +210,23 @@ def test_the_report_opens_with_every_claims_verdict_in_one_table(tmp_path):
                     seed=seed, psnr=p, ssim=0.8, detail=0.5, train_seconds=5.0, sampler_fallback=None)
     text = build_report(inp, {})
     summary = text[text.index("## Summary"):text.index("## 1.")]
-    assert "| Sec. 5 | the MSE sampler's PSNR is lower than uniform's | holds | -0.49 dB [-0.51, -0.47], 3 seeds |" in summary
+    assert ("| Sec. 5 | the MSE sampler's PSNR is lower than uniform's | none (qualitative) | holds | -0.49 dB "
+            "[-0.51, -0.47], 3 seeds |") in summary
     assert "- the MSE sampler's PSNR is lower than uniform's: **holds** (-0.49 dB" in text
     # the runs exist but their metrics file has no msssim: not scored, rather than "no such run"
-    assert ("| the MSE sampler gives higher MS-SSIM | not run | `msssim` is not scored in metrics/finetune") in summary
-    assert "| the delta sampler gives higher PSNR (the report: +0.2 dB) | not run | this run has no `tnerf-delta`" in summary
+    assert ("| the MSE sampler gives higher MS-SSIM | none (qualitative) | not run | `msssim` is not scored in "
+            "metrics/finetune") in summary
+    assert ("| the delta sampler gives higher PSNR (the report: +0.2 dB) | +0.2 dB (Fig. 17) | not run | this run has "
+            "no `tnerf-delta`") in summary
+    # Table 1's differences are the seed's own figures
+    assert "| more layers (3 < 4 < 5 at width 1024) | +1.15, +0.38 dB (Table 1) |" in summary
+
+
+def test_a_moving_part_claim_on_frames_without_motion_masks_says_so():
+    from nerfpipe.reporting.claims import claims_table
+    pretrain = pd.DataFrame([dict(name=name, seed=seed, psnr=p + 0.1 * seed, ssim=0.9)
+                             for seed in range(2) for name, p in (("tnerf", 24.0), ("dnerf", 23.0))])
+    table = "\n".join(claims_table(lambda group: pretrain if group == "pretrain" else pd.DataFrame()))
+    assert ("| on the moving pixels (PSNR) | none (qualitative) | not run | `psnr_moving` needs motion masks, which "
+            "real frames lack") in table
+    assert "| T-NeRF beats D-NeRF in PSNR | none (qualitative) | holds | +1.00 dB" in table

@@ -154,14 +154,20 @@ def eval_steps(eval_at: tuple[float, ...], pretrain_steps: int, key_path: str = 
 class EvalFinetuneConfig:
     """``eval_finetune``: how the model each fine-tuning run kept at every evaluation step is scored (precision,
     chunk, all test frames or ``max_views`` spread over the split; the perceptual metrics beside PSNR / SSIM), the test frame of
-    the figures, and the side of the square around the moving part (figures and ``*_moving`` metrics; centred on the
-    frame where the scene has no motion masks). None of it retrains a fine-tuning run."""
+    the figures, and the side of the square around the moving part (figures and ``*_moving`` metrics). Real data
+    have no motion masks: ``region`` (row, column as fractions of the frame) centres that square on the part that
+    moves, and its pixels stand in for the moving ones; empty, the square sits on the frame's centre and no
+    ``*_moving`` metric is scored. None of it retrains a fine-tuning run."""
     precision: Precision = "auto"
     chunk: int = spec(8192, lo=64, hi=1 << 22)
     max_views: int = spec(0, lo=0)
     frame: int = spec(0, lo=0)
     crop: int = spec(48, lo=8, hi=4096)
     perceptual: tuple[str, ...] = spec((), choices=perceptual_names)
+    region: tuple[float, ...] = ()
 
     def validate(self, path: str) -> None:
         check_crop(self.perceptual, self.crop, path)
+        if self.region and (len(self.region) != 2 or not all(0.0 <= v <= 1.0 for v in self.region)):
+            raise ConfigError(f"{path}.region: got {list(self.region)}; give [] or [row, column], each a fraction "
+                              "of the frame in [0, 1]")

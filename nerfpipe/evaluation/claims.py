@@ -31,6 +31,7 @@ class Check:
     b: str
     metric: str
     direction: Direction = "better"
+    seed_says: str = ""            # the seed report's own figure for it, where it gives one
 
     @property
     def runs(self) -> tuple[str, ...]:
@@ -44,6 +45,7 @@ class Chain:
     group: str
     names: tuple[str, ...]
     metric: str = "psnr"
+    seed_says: str = ""
 
     @property
     def runs(self) -> tuple[str, ...]:
@@ -57,6 +59,7 @@ class Worst:
     group: str
     name: str
     metric: str = "psnr"
+    seed_says: str = ""
 
     @property
     def runs(self) -> tuple[str, ...]:
@@ -141,10 +144,14 @@ T1 = "ablate2d"
 CLAIMS: dict[str, Claim] = {c.key: c for c in (
     Claim("2d_capacity", "Sec. 2", "With more layers, more dimensions, larger frequency and with positional "
                                    "embedding, we obtain better results.",
-          (Chain("more layers (3 < 4 < 5 at width 1024)", T1, ("l3", "l4", "l5")),
-           Chain("more width (64 < 256 < 1024 at 4 layers)", T1, ("w64", "w256", "l4")),
-           Chain("more PE frequencies (2 < 5 < 10)", T1, ("f2", "f5", "l4")),
-           Worst("no PE is the worst row", T1, "nope"))),
+          (Chain("more layers (3 < 4 < 5 at width 1024)", T1, ("l3", "l4", "l5"),
+                 seed_says="+1.15, +0.38 dB (Table 1)"),
+           Chain("more width (64 < 256 < 1024 at 4 layers)", T1, ("w64", "w256", "l4"),
+                 seed_says="+3.03, +2.93 dB (Table 1)"),
+           Chain("more PE frequencies (2 < 5 < 10)", T1, ("f2", "f5", "l4"),
+                 seed_says="+2.93, +3.18 dB (Table 1)"),
+           Worst("no PE is the worst row", T1, "nope",
+                 seed_says="-7.35 dB against l4; -1.24 against f2, the closest (Table 1)"))),
     Claim("2d_no_pe", "Sec. 2", "The removal of positional embedding has the most significant effect, with a drop "
                                 "of 7.35 in PSNR.", ()),
     Claim("static_pe", "Sec. 3.2", "if the 3D coordinates are directly used ... without using high-frequency "
@@ -172,7 +179,7 @@ CLAIMS: dict[str, Claim] = {c.key: c for c in (
            Check("the MSE sampler gives higher VIF", "finetune", "dnerf-mse", "dnerf-uniform", "vif"))),
     Claim("delta_psnr", "Sec. 6.3", "our method shows 0.2 improvement in PSNR and steady increasement in SSIM",
           (Check("the delta sampler gives higher PSNR (the report: +0.2 dB)", "finetune", "tnerf-delta",
-                 "tnerf-uniform", "psnr"),
+                 "tnerf-uniform", "psnr", seed_says="+0.2 dB (Fig. 17)"),
            Check("the delta sampler gives higher SSIM", "finetune", "tnerf-delta", "tnerf-uniform", "ssim"))),
     Claim("delta_sharper", "Sec. 6.3", "we could see our method obtain better details in shovel part which is also "
                                        "the moving part",

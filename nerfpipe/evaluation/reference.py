@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from nerfpipe.image.metrics import REPORT_PSNR_OFFSET_DB
 
-SOURCE = "../shared/seed/000_6ad12731723acd75.txt"
+SOURCE = "shared/seed/000_6ad12731723acd75.txt"   # beside the checkout; no link: reports/ sits at two depths
 
 
 @dataclass(frozen=True)

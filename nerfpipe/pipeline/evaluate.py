@@ -3,9 +3,10 @@ table and figures (``eval_static``, ``eval_pretrain``), and the fine-tuning comp
 trained models and saved renders; needs no training code."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+import pandas as pd
 
 from nerfpipe.config.finetune import EvalFinetuneConfig
 from nerfpipe.config.nerf import TRAINING_GROUPS, GroupEval
@@ -13,7 +14,7 @@ from nerfpipe.config.scenes import SceneLoadConfig
 from nerfpipe.core.files import read_json, write_json
 from nerfpipe.core.runtime import pick_device
 from nerfpipe.data.from_config import load_split
-from nerfpipe.data.models import FINETUNE_FILE, load_model, snapshot_file
+from nerfpipe.data.models import FINETUNE_FILE, SUMMARY_FILE, load_model, snapshot_file
 from nerfpipe.evaluation.scoring import evaluate_run, score_model
 from nerfpipe.evaluation.tables import finetune_table, run_rows, seed_table
 from nerfpipe.image import metrics
@@ -143,12 +144,44 @@ def score_finetune_run(run_dir, steps: tuple[int, ...], test, device, ev: EvalFi
     return record, frames
 
 
+def region_masks(n: int, height: int, width: int, region: tuple[float, float], side: int) -> np.ndarray:
+    """(n, height, width) masks, each the ``side`` square centred at ``region`` (row, column as fractions of the
+    frame), kept inside the frame: the moving part of real frames, which carry no motion masks."""
+    side = min(side, height, width)
+    top = int(np.clip(round(region[0] * height - side / 2), 0, height - side))
+    left = int(np.clip(round(region[1] * width - side / 2), 0, width - side))
+    mask = np.zeros((height, width), dtype=bool)
+    mask[top:top + side, left:left + side] = True
+    return np.repeat(mask[None], n, axis=0)
+
+
+def start_scores(cfg: FinetuneEval, test, device) -> pd.DataFrame:
+    """The pretrained models the fine-tuning runs continue, scored on the same test frames: the curves' shared
+    start (one row per model and start seed, at its pretraining step)."""
+    rows = []
+    for model_name in dict.fromkeys(m for m, _ in cfg.runs):
+        for start in cfg.start_seeds:
+            run_dir = RunLayout.of("pretrain", model_name, start).out
+            model, _ = load_model(run_dir, device)
+            res, _ = score_model(model, test, device, precision=cfg.eval.precision, chunk=cfg.eval.chunk,
+                                 perceptual=cfg.eval.perceptual, crop=cfg.eval.crop)
+            rows.append({"model": model_name, "start_seed": start,
+                         "step": int(read_json(run_dir / SUMMARY_FILE)["steps"]),
+                         **{k: v for k, v in res.items() if isinstance(v, (int, float))}})
+    return pd.DataFrame(rows)
+
+
 def evaluate_finetune(cfg: FinetuneEval) -> None:
     """Every fine-tuning run's kept models scored on the test frames (``metrics/finetune/<run>.json``), the table
     ``reports/tables/finetune.csv`` (mean and std over seeds at every evaluation step, and each guided sampler's
     paired difference to uniform) and figures under ``reports/figures/finetune/``."""
     test = load_split(cfg.data, paths.scene_dir("dynamic"), "test", dynamic=True,
                       spread_frames=cfg.eval.max_views or None)
+    moving_part = "motion masks" if test.masks is not None else "none"
+    if test.masks is None and cfg.eval.region:
+        test = replace(test, masks=region_masks(len(test), test.H, test.W, cfg.eval.region, cfg.eval.crop))
+        moving_part = (f"a {min(cfg.eval.crop, test.H, test.W)} px square centred at {list(cfg.eval.region)} of the "
+                       "frame (eval_finetune.region)")
     device = pick_device()
     records, frames = {}, {}
     for m, s in cfg.runs:
@@ -158,6 +191,7 @@ def evaluate_finetune(cfg: FinetuneEval) -> None:
                 key = (m, s, start, seed)
                 record, frames[key] = score_finetune_run(paths.RUNS / "finetune" / run_name, cfg.steps, test, device,
                                                          cfg.eval)
+                record["moving_part"] = moving_part        # what the *_moving metrics score
                 write_json(record, paths.metrics_file("finetune", run_name))
                 records[key] = record
                 print(f"finetune/{run_name}: PSNR by step " + ", ".join(f"{k} {v['psnr']:.3f}"
@@ -168,7 +202,7 @@ def evaluate_finetune(cfg: FinetuneEval) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(out, index=False, float_format="%.4f")
     fig_dir = paths.figure_dir("finetune")
-    finetune_figures.plot_curves(rows, fig_dir / "curves.png")
+    finetune_figures.plot_curves(rows, fig_dir / "curves.png", start=start_scores(cfg, test, device))
     frame = min(cfg.eval.frame, len(test) - 1)
     mask = None if test.masks is None else test.masks[frame]
     box = metrics.moving_crop(mask, test.H, test.W, cfg.eval.crop)
@@ -183,7 +217,10 @@ def evaluate_finetune(cfg: FinetuneEval) -> None:
                                      f"{model}: test frame {frame}{t}, from pretrained seed {start}, seed {seed}, "
                                      "by pixel sampler and step",
                                      scores=scores)
+        top, left, bottom, right = box
+        crop_scores = {(s, step): metrics.psnr(frames[(model, s, start, seed)][step][top:bottom, left:right],
+                                               test.images[frame][top:bottom, left:right]) for s, step in scores}
         finetune_figures.plot_frames(renders, test.images[frame], fig_dir / f"{model}_crops.png",
-                                     f"{model}: crop around the moving part of test frame {frame}", box=box,
-                                     scores=scores)
+                                     f"{model}: crop around the moving part of test frame {frame} (PSNR on the crop)",
+                                     box=box, scores=crop_scores)
     print(table.to_string(index=False))

@@ -1,8 +1,11 @@
-"""README.md's results table is the report's claims table, copied, never typed: ``python -m
-nerfpipe.pipeline.readme`` replaces README's block between the claims-table markers with reports/report.md's, and
-tests/test_readme.py fails when the two differ (after a `dvc repro` that changed a verdict, run this)."""
+"""README.md's numbers come from committed results, never typed: ``python -m nerfpipe.pipeline.readme`` joins
+reports/report.md's claims table (the default profile) and profiles/lego/reports/report.md's (the report's own
+data) claim by claim, and builds the speed table from the committed ``bench.pipeline_time`` runs, each between
+its markers in README.md; tests/test_readme.py fails when README differs from them (after a `dvc repro` that
+changed a verdict, or a new timed run, run this)."""
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -10,25 +13,110 @@ from nerfpipe.pipeline import paths
 from nerfpipe.reporting.claims import TABLE_BEGIN, TABLE_END
 
 README = Path("README.md")
+LEGO_REPORT = Path("profiles/lego") / paths.REPORT
+COLUMNS = ("seed", "comparison", "the seed's figure", "default (procedural scenes)", "lego profile (400 px)")
+
+
+SPEED_BEGIN, SPEED_END = "<!-- speed-table:begin -->", "<!-- speed-table:end -->"
+# the timed runs the speed table shows: what ran, and its bench.pipeline_time record
+SPEED_RUNS = (
+    ("default profile, 5 static seeds of 2500 steps", "bench/results/pipeline_time_zen5_bf16.json"),
+    ("lego profile", "bench/results/pipeline_time_lego_zen5_bf16.json"),
+)
+# stage families by part of the pipeline (a family missing from a run counts 0 there)
+SPEED_PARTS = (
+    ("2D fit", ("prepare_image", "ablate2d", "table2d")),
+    ("right-sizing", ("capacity_static", "capacity_dynamic", "capacity_choice")),
+    ("static NeRF", ("train_static", "eval_static")),
+    ("dynamic pretraining", ("pretrain", "eval_pretrain")),
+    ("weight maps", ("weightmap_mse", "weightmap_delta")),
+    ("fine-tuning", ("finetune_uniform", "finetune_mse", "finetune_delta", "eval_finetune")),
+)
+
+
+def block(text: str, source: str, begin_marker: str = TABLE_BEGIN, end_marker: str = TABLE_END) -> str:
+    """The text from the begin marker to the end marker (both included); ``source`` names the file in the error."""
+    begin, end = text.find(begin_marker), text.find(end_marker)
+    if begin < 0 or end < begin:
+        what = "claims table" if begin_marker == TABLE_BEGIN else "speed table"
+        raise ValueError(f"{source}: no {what} between {begin_marker!r} and {end_marker!r}")
+    return text[begin:end + len(end_marker)]
 
 
 def claims_block(text: str, source: str) -> str:
-    """The text from the begin marker to the end marker (both included); ``source`` names the file in the error."""
-    begin, end = text.find(TABLE_BEGIN), text.find(TABLE_END)
-    if begin < 0 or end < begin:
-        raise ValueError(f"{source}: no claims table between {TABLE_BEGIN!r} and {TABLE_END!r}")
-    return text[begin:end + len(TABLE_END)]
+    return block(text, source)
 
 
-def synced(readme: str, report: str) -> str:
-    """``readme`` with its claims table replaced by ``report``'s."""
-    old = claims_block(readme, str(README))
-    return readme.replace(old, claims_block(report, str(paths.REPORT)))
+def speed_table(records: list[tuple[str, dict]]) -> str:
+    """One row per timed run: its machine and precision, minutes per part of the pipeline and in all."""
+    head = ["run", "date", "CPU (2 cores), precision", *(name for name, _ in SPEED_PARTS), "all"]
+    lines = [SPEED_BEGIN, "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for label, rec in records:
+        fam = rec["families"]
+        parts = [sum(fam.get(f, {}).get("seconds", 0.0) for f in families) / 60 for _, families in SPEED_PARTS]
+        cpu = f"{rec.get('cpu_model') or rec.get('machine')}, {rec.get('precision_auto', '?')}"
+        lines.append(f"| {label} | {rec['date']} | {cpu} | " + " | ".join(f"{m:.1f}" for m in parts)
+                     + f" | **{rec['total_seconds'] / 60:.1f}** |")
+    return "\n".join([*lines, "", "Minutes; `all` includes the checks, scenes, stability probes and the report.", "",
+                      SPEED_END])
+
+
+def read_speed_runs(root: Path = Path(".")) -> list[tuple[str, dict]]:
+    return [(label, json.loads((root / path).read_text())) for label, path in SPEED_RUNS if (root / path).is_file()]
+
+
+def claims_rows(block: str, source: str) -> dict[tuple[str, str], dict[str, str]]:
+    """A report's claims table as ``{(section, comparison): {column: cell}}``."""
+    lines = [ln for ln in block.splitlines() if ln.startswith("|")]
+    if len(lines) < 2:
+        raise ValueError(f"{source}: the claims table has no header")
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    rows = {}
+    for line in lines[2:]:
+        cells = [c.strip() for c in line.strip("|").split(" | ")]
+        if len(cells) != len(header):
+            raise ValueError(f"{source}: claims row {line!r} has {len(cells)} cells, the header {len(header)}")
+        row = dict(zip(header, cells))
+        rows[(row["seed"], row["comparison"])] = row
+    return rows
+
+
+def verdict_cell(row: dict[str, str] | None, missing: str) -> str:
+    if row is None:
+        return missing
+    return f"**{row['verdict']}**: {row['ours: paired difference [95 % CI]']}"
+
+
+def joined_table(default_report: str, lego_report: str | None) -> str:
+    """One row per claim of the default report: the seed's figure, then each profile's verdict and difference."""
+    default = claims_rows(claims_block(default_report, str(paths.REPORT)), str(paths.REPORT))
+    lego = {} if lego_report is None else claims_rows(claims_block(lego_report, str(LEGO_REPORT)), str(LEGO_REPORT))
+    missing = "not run (`make repro-lego`)" if lego_report is None else "not in this profile's report"
+    lines = [TABLE_BEGIN, "", "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    for key, row in default.items():
+        lines.append(f"| {key[0]} | {key[1]} | {row.get(COLUMNS[2], '')} | {verdict_cell(row, '')} | "
+                     f"{verdict_cell(lego.get(key), missing)} |")
+    return "\n".join([*lines, "", TABLE_END])
+
+
+def synced(readme: str, default_report: str, lego_report: str | None,
+           speed_runs: list[tuple[str, dict]] | None = None) -> str:
+    """``readme`` with its claims block replaced by the two reports' joined table, and its speed block by the timed
+    runs' table (where ``speed_runs`` is given)."""
+    out = readme.replace(claims_block(readme, str(README)), joined_table(default_report, lego_report))
+    if speed_runs is not None:
+        out = out.replace(block(out, str(README), SPEED_BEGIN, SPEED_END), speed_table(speed_runs))
+    return out
+
+
+def read_reports(root: Path = Path(".")) -> tuple[str, str | None]:
+    lego = root / LEGO_REPORT
+    return (root / paths.REPORT).read_text(), lego.read_text() if lego.is_file() else None
 
 
 if __name__ == "__main__":
     before = README.read_text()
-    after = synced(before, paths.REPORT.read_text())
+    after = synced(before, *read_reports(), read_speed_runs())
     README.write_text(after)
     print(f"{README}: claims table {'updated' if after != before else 'already current'}")
     sys.exit(0)

@@ -25,6 +25,10 @@ def not_run_reason(check: Comparison, runs: pd.DataFrame) -> str:
     missing = [r for r in check.runs if r not in present]
     if missing:
         return f"this run has no `{'`, `'.join(missing)}` in metrics/{check.group}"
+    base = check.metric.rsplit("_", 1)[0]
+    if check.metric.endswith(("_moving", "_static")) and base in runs:     # scored on whole frames, not on a part
+        return (f"`{check.metric}` needs motion masks, which real frames lack (the fine-tuning evaluation's "
+                "`region` stands in for them)")
     return f"`{check.metric}` is not scored in metrics/{check.group} (the evaluation's `perceptual` list)"
 
 
@@ -58,12 +62,14 @@ def render_claim(claim: Claim, runs: pd.DataFrame, moving_floor_db: float | None
 def claims_table(runs_of: Callable[[str], pd.DataFrame], moving_floor_db: float | None = None) -> list[str]:
     """Every comparison of every seed claim in one markdown table: where the seed says it, the comparison, the
     verdict and the paired difference behind it (``runs_of(group)``: the per-run metrics of a group)."""
-    lines = [TABLE_BEGIN, "", "| seed | comparison | verdict | ours: paired difference [95 % CI] |", "|---|---|---|---|"]
+    lines = [TABLE_BEGIN, "", "| seed | comparison | the seed's figure | verdict | ours: paired difference [95 % CI] |",
+             "|---|---|---|---|---|"]
     for claim in CLAIMS.values():
         for check in claim.checks:
             runs = runs_of(check.group)
             j = judge(check, runs, moving_floor_db)
             ours = (not_run_reason(check, runs) if j.verdict == "not run"
                     else differences_text(check, j, verdicts.fmt_short))
-            lines.append(f"| {claim.section} | {check.label} | {j.verdict} | {ours} |")
+            lines.append(f"| {claim.section} | {check.label} | {check.seed_says or 'none (qualitative)'} | "
+                         f"{j.verdict} | {ours} |")
     return [*lines, "", TABLE_END]

@@ -8,8 +8,10 @@ from pathlib import Path
 import imageio.v2 as imageio
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import LogLocator, MaxNLocator
 
 from nerfpipe.image.io import to_uint8
+from nerfpipe.reporting.labels import place_labels
 from nerfpipe.reporting.style import plt, save
 from nerfpipe.training.logs import has_series, read_series
 
@@ -65,22 +67,33 @@ def plot_views(gt: np.ndarray, renders: dict[str, np.ndarray], scores: dict[str,
     save(fig, out)
 
 
-def plot_speed_accuracy(table: pd.DataFrame, out: str | Path, title: str, x: str = "train_seconds") -> None:
-    """Mean training seconds against mean test PSNR per method, with the spread over seeds as error bars."""
+def plot_speed_accuracy(table: pd.DataFrame, out: str | Path, title: str, x: str = "train_seconds",
+                        scored_on: str = "test") -> None:
+    """Mean training seconds (log axis) against mean PSNR per method, with the spread over seeds as error bars and
+    labels placed where they overlap nothing (``scored_on``: what the PSNR is measured on)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     biggest = max(float(table["params"].max()), 1.0)
-    for i, r in enumerate(table.to_dict("records")):
+    records = table.to_dict("records")
+    for i, r in enumerate(records):
         err = r.get("psnr_std")
         ax.errorbar(r[x], r["psnr"], yerr=None if err is None or math.isnan(err) else err, fmt="o", color=f"C{i}",
                     ms=4 + 8 * math.sqrt(r["params"] / biggest), capsize=3)
-        ax.annotate(f"{r['name']} ({r['params'] / 1e3:.0f}k params)", (r[x], r["psnr"]), fontsize=8,
-                    xytext=(5, 3), textcoords="offset points")
-    ax.set_xlabel(x.replace("_", " ") + " (mean over seeds)")
-    ax.set_ylabel("test PSNR (dB, mean ± std over seeds)")
+    spread = float(table[x].max()) / max(float(table[x].min()), 1e-9)
+    if spread > 10:          # a log axis only where the times span a decade; within one it labels minor ticks
+        ax.set_xscale("log")
+    ax.xaxis.set_major_locator(LogLocator() if spread > 10 else MaxNLocator(nbins=5, prune="lower"))
+    ax.set_xlabel(x.replace("_", " ") + " (mean over seeds" + (", log scale)" if spread > 10 else ")"))
+    ax.set_ylabel(f"PSNR on the {scored_on} (dB, mean ± std over seeds)")
     ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.margins(x=0.25, y=0.15)
+    ax.grid(alpha=0.3, which="both")
+    ax.margins(x=0.3, y=0.2)
+    if spread <= 10:
+        ax.set_xlim(max(ax.get_xlim()[0], 0.0), ax.get_xlim()[1])     # no negative seconds
     fig.tight_layout()
+    ax.set_xlim(ax.get_xlim())
+    ax.set_ylim(ax.get_ylim())
+    place_labels(ax, [(r[x], r["psnr"]) for r in records],
+                 [f"{r['name']} ({r['params'] / 1e3:.0f}k params)" for r in records], fontsize=7.5)
     save(fig, out)
 
 

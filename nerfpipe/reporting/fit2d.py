@@ -25,7 +25,7 @@ def plot_reconstructions(table: pd.DataFrame, image_path: str | Path, runs_dir: 
     n = len(table) + 1
     cols = min(n, 5)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.9 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(2.8 * cols, 3.3 * rows), squeeze=False, layout="constrained")
     panels = [("ground truth", gt)] + [
         (f"{_label(r)}\n{r['psnr']:.2f} dB mean ({r['psnr_report']:.1f} report)",
          read_rgb_png(run_dir(runs_dir, r["name"], seed) / "recon.png"))
@@ -35,11 +35,10 @@ def plot_reconstructions(table: pd.DataFrame, image_path: str | Path, runs_dir: 
     for ax, (title, img) in zip(axes.flat, panels):
         ax.imshow(img)
         ax.set_title(title, fontsize=7)
-    fig.suptitle(f"2D fit: reconstructions of seed {seed}", fontsize=9)
-    fig.tight_layout()
+    fig.suptitle(f"2D fit: reconstructions of seed {seed}", fontsize=9)   # constrained layout: titles get room
     save(fig, out)
 
 
 def plot_speed_accuracy(table: pd.DataFrame, out: str | Path) -> None:
     figures.plot_speed_accuracy(table.assign(name=[_label(r) for r in table.to_dict("records")]), out,
-                                "2D fit: train seconds vs PSNR (marker size ~ parameters)")
+                                "2D fit: train seconds vs PSNR (marker size ~ parameters)", scored_on="fitted image")

@@ -8,8 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import MaxNLocator
 
 from nerfpipe.core.files import read_json
+from nerfpipe.reporting.labels import place_labels
 from nerfpipe.reporting.style import plt, save
 from nerfpipe.training.logs import has_series, read_series
 
@@ -65,16 +67,17 @@ def plot_speed_accuracy(runs: pd.DataFrame, out: str | Path, *, dpi: int, width:
                     color=color, ms=5, capsize=2, label=group, lw=0, elinewidth=1)
         front = pareto_front(pts)
         ax.plot(front["train_seconds"], front["psnr"], "-", color=color, lw=1, alpha=0.6)
-        for _, r in pts.iterrows():
-            ax.annotate(r["method"], (r["train_seconds"], r["psnr"]), fontsize=6.5, xytext=(3, 3),
-                        textcoords="offset points")
     ax.set_xscale("log")
+    ax.margins(x=0.12, y=0.12)
     ax.set_xlabel("training seconds (log scale; fine-tuning includes its pretraining)")
     ax.set_ylabel("test PSNR (dB), mean ± std over seeds")
     ax.set_title("Speed against accuracy of every trained run (lines: each experiment's Pareto front)", fontsize=9)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
+    ax.set_xlim(ax.get_xlim())
+    ax.set_ylim(ax.get_ylim())
+    place_labels(ax, list(zip(means["train_seconds"], means["psnr"])), list(means["method"]), fontsize=6.5)
     save(fig, out, dpi=dpi)
     return means
 
@@ -86,19 +89,19 @@ def plot_table1_fidelity(rows: pd.DataFrame, out: str | Path, *, dpi: int, width
     fig, ax = plt.subplots(figsize=(width * 0.55, width * 0.5))
     ax.errorbar(rows["seed_psnr"], rows["psnr"], yerr=rows["psnr_std"].fillna(0) if "psnr_std" in rows else None,
                 fmt="s", ms=5, capsize=2, lw=0, elinewidth=1, color="C0", label="ours (mean ± std over seeds)")
-    for _, r in rows.iterrows():
-        ax.annotate(r["name"], (r["seed_psnr"], r["psnr"]), fontsize=7, xytext=(4, 2), textcoords="offset points")
     lo = float(min(rows["seed_psnr"].min(), rows["psnr"].min())) - 1
     hi = float(max(rows["seed_psnr"].max(), rows["psnr"].max())) + 1
     ax.plot([lo, hi], [lo, hi], "--", color="0.5", lw=1, label="same as the report")
     ax.set_xlim(lo, hi)
     ax.set_ylim(lo, hi)
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=6, prune="lower"))   # its first tick would meet the y axis's
     ax.set_xlabel("the report's Table 1 PSNR (dB, standard: its value - 48.13)")
     ax.set_ylabel("this run's PSNR (dB)")
     ax.set_title("Table 1 rows: ours against the report's", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
+    place_labels(ax, list(zip(rows["seed_psnr"], rows["psnr"])), list(rows["name"]), fontsize=7)
     save(fig, out, dpi=dpi)
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 from nerfpipe.config.report import ReportConfig
 from nerfpipe.evaluation import verdicts
 from nerfpipe.reporting.claims import claims_table
+from nerfpipe.reporting.front import METRICS_TEXT, conclusion, networks_table, scale_table
 from nerfpipe.reporting.inputs import Inputs
 from nerfpipe.reporting.sections import SECTIONS, group_runs
 
@@ -71,13 +72,14 @@ def build_report(inp: Inputs, data: dict[str, str], cfg: ReportConfig = ReportCo
              f"{device}, torch {torch.__version__}. `precision: auto` resolves to {auto} on this machine (bf16 only "
              "where matmuls run natively in it: AMX, avx512_bf16 or CUDA); the runs' metrics record the precision "
              f"they trained with: {trained}. Numbers reproduce to the bit only on the same CPU kind and precision "
-             "(README, Reproducibility).", "",
+             "(docs/FINDINGS.md, Reproducibility).", "",
              "Data: " + "; ".join(f"{k}: {v}" for k, v in data.items()) + ".", "",
              "## Summary: the seed report's claims", "",
              "Each claim of the seed report that this run can test, with its verdict (the sections below give the "
              "quotes, the tables and the figures):", "",
              *claims_table(lambda group: group_runs(inp, group), cfg.moving_floor_db), "",
-             f"**How verdicts are reached.** {verdicts.RULE}", "",
+             f"**How verdicts are reached.** {verdicts.RULE}", "", METRICS_TEXT, "",
+             *scale_table(inp, data, device), *networks_table(inp),
              "![scenes](figures/scenes.png)", ""]
     number = 0
     for section in SECTIONS:
@@ -85,4 +87,5 @@ def build_report(inp: Inputs, data: dict[str, str], cfg: ReportConfig = ReportCo
         if body:
             number += 1
             lines += [f"## {number}. {section.title}", "", *body]
+    lines += conclusion(inp, cfg.moving_floor_db)
     return "\n".join(lines) + "\n"

@@ -40,12 +40,13 @@ def ablation_section(inp: Inputs, dpi: int, width: float) -> list[str]:
         t[col] = t[col].where(t[col].notna(), t[f"seed_{col}"])
     t["difference"] = t["psnr"] - t["seed_psnr"]
     out = [f"Each row is fitted once per seed; PSNR is the mean ± std over seeds. The report's values ("
-           f"`{SOURCE}`, Table 1) are in its convention, 10 log10(255^2 / MSE) on [0, 1] data, which is "
+           f"`{SOURCE}` beside the checkout, Table 1) are in its convention, 10 log10(255^2 / MSE) on [0, 1] data, which is "
            f"{REPORT_PSNR_OFFSET_DB:.2f} dB above the standard PSNR; both are shown, and the difference is ours "
            f"minus the report's in standard PSNR.", "",
-           markdown_table(t, ["name", "layers", "width", "freqs", "pe", "params", "seeds", "psnr", "psnr_report",
-                              "seed_psnr_report", "seed_psnr", "difference", "ssim", "train_seconds"],
-                          {"train_seconds": 1}, pm=("psnr", "ssim")), ""]
+           markdown_table(t, ["name", "layers", "width", "freqs", "pe", "seeds", "psnr", "seed_psnr", "difference",
+                              "psnr_report", "seed_psnr_report"], pm=("psnr",)), "",
+           "Their SSIM and cost:", "",
+           markdown_table(t, ["name", "params", "ssim", "train_seconds"], {"train_seconds": 1}, pm=("ssim",)), ""]
     matched = t.dropna(subset=["seed_psnr"])
     if len(matched) >= 2:
         mae = float(np.mean(np.abs(matched["difference"])))
@@ -83,11 +84,13 @@ def static_section(inp: Inputs) -> list[str]:
         return ["_Static NeRF table not found._", ""]
     runs = inp.runs("static")
     perceptual = [c for c in perceptual_names() if c in t]
-    out = [markdown_table(t, ["name", "field", "point_sampler", "seeds", "psnr", "ssim", *perceptual,
-                              "psnr_min_view", "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray",
-                              "render_seconds_per_view"],
-                          {"train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1, "render_seconds_per_view": 2},
-                          pm=("psnr", "ssim", *perceptual)), ""]
+    out = [markdown_table(t, ["name", "seeds", "psnr", "ssim", *perceptual, "psnr_min_view"],
+                          pm=("psnr", "ssim", *perceptual)), "",
+           "Their cost (field, point sampler, parameters, training and rendering):", "",
+           markdown_table(t, ["name", "field", "point_sampler", "params", "steps", "train_seconds", "ms_per_step",
+                              "samples_per_ray", "render_seconds_per_view"],
+                          {"train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1, "render_seconds_per_view": 2}),
+           ""]
     out += stopped_lines(runs)
     out += render_claim(CLAIMS["static_pe"], runs) + render_claim(CLAIMS["static_dirs"], runs)
     out += _point_sampler_lines(t, runs)
@@ -153,11 +156,16 @@ def dynamic_section(inp: Inputs, moving_floor_db: float | None = None) -> list[s
         return ["_Dynamic pretrain table not found._", ""]
     runs = inp.runs("pretrain")
     perceptual = [c for c in perceptual_names() if c in t]
-    out = ["Moving and static pixels come from the procedural scene's ground-truth motion masks.", "",
-           markdown_table(t, ["name", "field", "seeds", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving",
-                              *perceptual, "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray"],
-                          {"train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1},
-                          pm=("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving", *perceptual)), ""]
+    masks = ("Moving and static pixels come from the procedural scene's ground-truth motion masks." if "psnr_moving" in t
+             else "These frames carry no motion masks: whole frames only.")
+    out = [masks, "",
+           markdown_table(t, ["name", "seeds", "psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving"],
+                          pm=("psnr", "ssim", "psnr_moving", "psnr_static", "ssim_moving")), ""]
+    if perceptual:
+        out += ["Perceptual and detail scores:", "", markdown_table(t, ["name", *perceptual], pm=tuple(perceptual)), ""]
+    out += ["Their cost:", "",
+            markdown_table(t, ["name", "field", "params", "steps", "train_seconds", "ms_per_step", "samples_per_ray"],
+                           {"train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1}), ""]
     out += stopped_lines(runs)
     out += render_claim(CLAIMS["dynamic"], runs, moving_floor_db)
     out += ["The report judged this on the real D-NeRF lego; the procedural scene's arm moves more than lego's "
@@ -222,12 +230,20 @@ def finetune_section(inp: Inputs, moving_floor_db: float | None = None) -> list[
            "pretrained starts the pretraining; a difference is called only where every start agrees in sign "
            "(verdict rule). `seeds` counts the runs (starts x seeds); `*_vs_uniform` is the paired difference to the "
            "uniform run of the same model, start and seed.", "",
-           markdown_table(t, ["model", "sampler", "step", "starts", "seeds", "psnr", "ssim", "psnr_moving", "ssim_moving",
-                              *perceptual, "psnr_vs_uniform", "ssim_vs_uniform", "psnr_moving_vs_uniform",
-                              "train_seconds", "sampler_seconds", "map_seconds", "fallbacks"],
-                          {"train_seconds": 0, "sampler_seconds": 1, "map_seconds": 1},
-                          pm=("psnr", "ssim", "psnr_moving", "ssim_moving", *perceptual, "psnr_vs_uniform",
-                              "ssim_vs_uniform", "psnr_moving_vs_uniform")), ""]
+           markdown_table(t, ["model", "sampler", "step", "seeds", "psnr", "ssim", "psnr_moving", "ssim_moving",
+                              "psnr_vs_uniform", "psnr_moving_vs_uniform"],
+                          pm=("psnr", "ssim", "psnr_moving", "ssim_moving", "psnr_vs_uniform",
+                              "psnr_moving_vs_uniform")), "",
+           "Perceptual and detail scores, and SSIM against uniform:", "",
+           markdown_table(t, ["model", "sampler", "step", *perceptual, "ssim_vs_uniform"],
+                          pm=(*perceptual, "ssim_vs_uniform")), "",
+           "Their cost at the last evaluation step (`starts`: pretrained runs continued):", "",
+           markdown_table(t[t["step"] == t["step"].max()], ["model", "sampler", "starts", "seeds", "train_seconds",
+                                                             "sampler_seconds", "map_seconds", "fallbacks"],
+                          {"train_seconds": 0, "sampler_seconds": 1, "map_seconds": 1}), ""]
+    parts = inp.runs("finetune").get("moving_part")
+    if parts is not None and parts.notna().any() and set(parts.dropna()) != {"motion masks"}:
+        out += [f"These frames carry no motion masks: the `*_moving` metrics score {parts.dropna().iloc[0]}.", ""]
     uni = t[t["sampler"] == "uniform"]
     for model, grp in uni.groupby("model"):
         first, last = grp.sort_values("step").iloc[0], grp.sort_values("step").iloc[-1]
@@ -397,7 +413,9 @@ def capacity_section(inp: Inputs) -> list[str]:
     if t is None:
         return []
     out = [f"Every candidate size trained {int(t['steps'].iloc[0])} steps from the same seed (`capacity` stages) and "
-           f"was scored on all validation views (model selection never sees the test views). The choice is the candidate with the fewest parameters whose PSNR is "
+           f"was scored on the validation views, as many as its group's evaluation scores test views, spread over the "
+           "split (model selection never sees the test views). The choice is the candidate with the fewest "
+           "parameters whose PSNR is "
            f"within the tolerance of the best; a training member `{{model: auto}}` trains it.", "",
            markdown_table(t, ["group", "candidate", "chosen", "params", "psnr", "ssim", "train_seconds",
                               "ms_per_step", "samples_per_ray", "render_seconds_per_view"],
