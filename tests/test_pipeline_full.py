@@ -118,12 +118,14 @@ def test_finetune_chain_and_sampler_knob_workflow(tmp_path, tiny_run):
     for row in static.to_dict("records"):
         runs = [json.loads((repo / f"metrics/static/{row['name']}-0.json").read_text())]
         assert row["psnr"] == pytest.approx(runs[0]["psnr"], abs=1e-4)
-        assert f"| {row['name']} | {row['field']} | {row['point_sampler']} | 1 | {row['psnr']:.2f} |" in report
+        assert f"| {row['name']} | 1 | {row['psnr']:.2f} |" in report                       # quality table
+        assert f"| {row['name']} | {row['field']} | {row['point_sampler']} |" in report     # its cost table
     # beyond the report: the feature-plane member against the 5D NeRF, paired by seed
     verdict = r"\*\*(holds|within noise|does not hold|not measured)\*\*"
     assert re.search(r"- `planes` beats the 5D NeRF in PSNR: " + verdict, report)
     l4 = TABLE1["l4"]
-    assert "79.70 | 31.57" in report and f"{l4.psnr_report:.2f} | {l4.psnr:.2f}" == "79.70 | 31.57"
+    # the seed's l4 in standard PSNR beside ours, its peak-255 value in the last column
+    assert "| 31.57 |" in report and "| 79.70 |" in report and f"{l4.psnr_report:.2f} | {l4.psnr:.2f}" == "79.70 | 31.57"
     # a presentation knob reruns the report only
     edit_params(repo, lambda p: p["report"].update(dpi=80))
     only = dvc(repo, "repro")

@@ -18,20 +18,18 @@ PROFILES = Path("profiles")                    # a folder per profile: its own p
 
 
 def _skip(folder: str, names: list[str]) -> set[str]:
-    """What a copy leaves out of ``folder``: caches, and a profile's generated outputs and lock."""
-    skip = {n for n in names if n in ("__pycache__", "tmp", "cache")}
-    if Path(folder).parent.name == PROFILES.name:
-        skip |= {n for n in names if n in GENERATED or n == "dvc.lock"}
-    return skip
+    """What a copy leaves out of ``folder``: caches."""
+    return {n for n in names if n in ("__pycache__", "tmp", "cache")}
 
 
 def copy_workspace(src: str | Path, dest: str | Path) -> Path:
-    """Copy ``src`` to ``dest`` without generated folders or ``dvc.lock`` (its profiles' neither), and make it a
-    fresh git repo."""
+    """Copy ``src`` to ``dest`` without generated folders, ``dvc.lock`` or the profiles (``profiles/``: other
+    pipelines), and make it a fresh git repo."""
     src, dest = Path(src), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     for item in src.iterdir():
-        if item.name in GENERATED or item.name.endswith(".egg-info"):
+        # the copy runs the root pipeline: other profiles' stages would show in its `dvc status` with no lock
+        if item.name in GENERATED or item.name == PROFILES.name or item.name.endswith(".egg-info"):
             continue
         if item.is_dir():
             shutil.copytree(item, dest / item.name, ignore=_skip)
