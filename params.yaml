@@ -97,7 +97,7 @@ nerf:                       # shared by both NeRF training groups (train_static,
 train_static:
   seeds: [0, 1, 2, 3, 4]    # five: with two (1 degree of freedom) the interval's width is a lottery (docs/results/cross-cpu.md)
   train:                    # over nerf.train
-    steps: 1500             # nerf5d 23.4-24.0 dB val at 64 px (2500: 24.2-24.8; 400: 17.5, blobs); 1500 fits the budget
+    steps: 1000             # nerf5d 23.4-24.0 dB val at 64 px at 1500 (2500: 24.2-24.8; 400: 17.5, blobs); 1000 fits the budget
     eval_every: 250         # and a collapsed run stops at step 500 (nerf.train.stop_collapsed_after)
     checkpoint_every: 500
   defaults:                 # over nerf.field; a variant's own keys win

@@ -120,6 +120,8 @@ def test_crop_panels_show_pixels_unsmoothed_with_the_crops_psnr(saved):
     titles = [ax.get_title() for ax in fig.axes]
     assert "uniform, step 10\n31.50 dB" in titles and "delta, step 10\n32.25 dB" in titles
     assert all(im.get_interpolation() == "nearest" for ax in fig.axes for im in ax.get_images())
+    assert "8 x 8 px crops, enlarged with nearest-neighbour" in fig._suptitle.get_text()   # labelled as such
+    assert overlapping_texts(fig) == []
 
 
 def test_the_2d_reconstructions_keep_every_panel_title_off_the_images(saved, tmp_path):

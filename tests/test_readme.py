@@ -66,3 +66,36 @@ def test_the_speed_table_sums_stage_families_into_parts_and_minutes():
                         "train_static": {"seconds": 300.0}, "eval_static": {"seconds": 60.0}}}
     row = [ln for ln in speed_table([("demo", rec)]).splitlines() if ln.startswith("| demo")]
     assert row == ["| demo | 2026-12-24 | AMD EPYC, bf16 | 1.5 | 0.0 | 6.0 | 0.0 | 0.0 | 0.0 | **20.0** |"]
+
+
+def test_the_readmes_facts_are_the_committed_results():
+    from nerfpipe.pipeline.readme import FACT, with_facts
+    readme = (ROOT / "README.md").read_text()
+    assert len(FACT.findall(readme)) >= 8
+    assert with_facts(readme, ROOT) == readme, (
+        "a fact in README.md differs from the committed results: run `python -m nerfpipe.pipeline.readme`")
+
+
+def test_a_stale_fact_is_repaired_and_an_unknown_one_named(tmp_path):
+    from nerfpipe.pipeline.readme import with_facts
+    facts = {"lego_mask_percent": lambda root: "4.1"}
+    text = "the mask covers <!-- fact:lego_mask_percent -->97.8<!-- /fact --> % of the pixels"
+    assert with_facts(text, tmp_path, facts) == "the mask covers <!-- fact:lego_mask_percent -->4.1<!-- /fact --> % of the pixels"
+    with pytest.raises(ValueError, match="unknown fact 'lego_iou'.*known: lego_mask_percent"):
+        with_facts("<!-- fact:lego_iou -->0.5<!-- /fact -->", tmp_path, facts)
+
+
+def test_the_mask_facts_read_each_seeds_metrics(tmp_path):
+    import json
+
+    from nerfpipe.pipeline.readme import FACTS
+    folder = tmp_path / "metrics" / "weightmaps"
+    folder.mkdir(parents=True)
+    for seed, (iou, report_iou) in enumerate([(0.5, 0.125), (0.25, 0.0625)]):
+        (folder / f"delta-{seed}.json").write_text(json.dumps(
+            {"mask": "occupancy", "iou": iou, "mask_fraction": 0.1, "variants": {"report": {"iou": report_iou}}}))
+    assert FACTS["default_mask_iou"](tmp_path) == "0.50 / 0.25"
+    assert FACTS["default_report_mask_iou"](tmp_path) == "0.12 / 0.06"
+    assert FACTS["default_mask"](tmp_path) == "`occupancy`"
+    with pytest.raises(FileNotFoundError, match="profiles/lego/metrics/weightmaps: no delta"):
+        FACTS["lego_mask_percent"](tmp_path)

@@ -1,14 +1,20 @@
 """README.md's numbers come from committed results, never typed: ``python -m nerfpipe.pipeline.readme`` joins
 reports/report.md's claims table (the default profile) and profiles/lego/reports/report.md's (the report's own
-data) claim by claim, and builds the speed table from the committed ``bench.pipeline_time`` runs, each between
-its markers in README.md; tests/test_readme.py fails when README differs from them (after a `dvc repro` that
-changed a verdict, or a new timed run, run this)."""
+data) claim by claim, builds the speed table from the committed ``bench.pipeline_time`` runs, each between its
+markers in README.md, and fills each inline ``<!-- fact:NAME -->value<!-- /fact -->`` from :data:`FACTS`;
+tests/test_readme.py fails when README differs from them (after a `dvc repro` that changed a result, or a new timed
+run, run this)."""
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
+from typing import Callable
 
+import yaml
+
+from nerfpipe.image.metrics import REPORT_PSNR_OFFSET_DB
 from nerfpipe.pipeline import paths
 from nerfpipe.reporting.claims import TABLE_BEGIN, TABLE_END
 
@@ -61,6 +67,62 @@ def speed_table(records: list[tuple[str, dict]]) -> str:
                       SPEED_END])
 
 
+FACT = re.compile(r"<!-- fact:(\w+) -->(.*?)<!-- /fact -->", re.S)
+LEGO = Path("profiles/lego")
+
+
+def _param(root: Path, params: Path, key: str):
+    value = yaml.safe_load((root / params).read_text())
+    for part in key.split("."):
+        value = value[part]
+    return value
+
+
+def _delta_masks(root: Path, profile: Path = Path(".")) -> list[dict]:
+    files = sorted((root / profile / paths.METRICS / "weightmaps").glob("delta-*.json"))
+    if not files:
+        raise FileNotFoundError(f"{profile / paths.METRICS / 'weightmaps'}: no delta-*.json (run `dvc repro` there)")
+    return [json.loads(f.read_text()) for f in files]
+
+
+def _per_seed(values: list[float], fmt: str) -> str:
+    return " / ".join(format(v, fmt) for v in values)
+
+
+def _metric_seconds(root: Path, size: int, metric: str) -> str:
+    rows = json.loads((root / "bench/results/metric_speed.json").read_text())
+    return f"{next(r for r in rows if r['size'] == size)[metric]:.1f}"
+
+
+# name -> the value as README prints it, from committed results and params
+FACTS: dict[str, Callable[[Path], str]] = {
+    "report_psnr_offset": lambda root: f"{REPORT_PSNR_OFFSET_DB:.2f}",
+    "msssim_seconds_400": lambda root: _metric_seconds(root, 400, "msssim"),
+    "vif_seconds_400": lambda root: _metric_seconds(root, 400, "vif"),
+    "default_static_steps": lambda root: str(_param(root, Path("params.yaml"), "train_static.train.steps")),
+    "lego_pretrain_steps": lambda root: str(_param(root, LEGO / "params.yaml", "pretrain.train.steps")),
+    "default_mask": lambda root: f"`{_delta_masks(root)[0]['mask']}`",
+    "default_mask_iou": lambda root: _per_seed([m["iou"] for m in _delta_masks(root)], ".2f"),
+    "default_report_mask_iou": lambda root: _per_seed([m["variants"]["report"]["iou"] for m in _delta_masks(root)],
+                                                      ".2f"),
+    "lego_mask_percent": lambda root: _per_seed([100 * m["mask_fraction"] for m in _delta_masks(root, LEGO)], ".1f"),
+    "lego_report_mask_percent": lambda root: _per_seed(
+        [100 * m["variants"]["report"]["mask_fraction"] for m in _delta_masks(root, LEGO)], ".1f"),
+}
+
+
+def with_facts(text: str, root: Path = Path("."), facts: dict[str, Callable[[Path], str]] | None = None) -> str:
+    """``text`` with every fact marker's value recomputed; an unknown name is a ValueError naming it."""
+    facts = FACTS if facts is None else facts
+
+    def fill(match: re.Match) -> str:
+        name = match.group(1)
+        if name not in facts:
+            raise ValueError(f"{README}: unknown fact {name!r} (known: {', '.join(sorted(facts))})")
+        return f"<!-- fact:{name} -->{facts[name](root)}<!-- /fact -->"
+    return FACT.sub(fill, text)
+
+
 def read_speed_runs(root: Path = Path(".")) -> list[tuple[str, dict]]:
     return [(label, json.loads((root / path).read_text())) for label, path in SPEED_RUNS if (root / path).is_file()]
 
@@ -100,12 +162,15 @@ def joined_table(default_report: str, lego_report: str | None) -> str:
 
 
 def synced(readme: str, default_report: str, lego_report: str | None,
-           speed_runs: list[tuple[str, dict]] | None = None) -> str:
-    """``readme`` with its claims block replaced by the two reports' joined table, and its speed block by the timed
-    runs' table (where ``speed_runs`` is given)."""
+           speed_runs: list[tuple[str, dict]] | None = None, root: Path | None = None) -> str:
+    """``readme`` with its claims block replaced by the two reports' joined table, its speed block by the timed
+    runs' table (where ``speed_runs`` is given) and its facts recomputed from the results under ``root`` (where
+    given)."""
     out = readme.replace(claims_block(readme, str(README)), joined_table(default_report, lego_report))
     if speed_runs is not None:
         out = out.replace(block(out, str(README), SPEED_BEGIN, SPEED_END), speed_table(speed_runs))
+    if root is not None:
+        out = with_facts(out, root)
     return out
 
 
@@ -116,7 +181,7 @@ def read_reports(root: Path = Path(".")) -> tuple[str, str | None]:
 
 if __name__ == "__main__":
     before = README.read_text()
-    after = synced(before, *read_reports(), read_speed_runs())
+    after = synced(before, *read_reports(), read_speed_runs(), root=Path("."))
     README.write_text(after)
-    print(f"{README}: claims table {'updated' if after != before else 'already current'}")
+    print(f"{README}: claims table, speed table and facts {'updated' if after != before else 'already current'}")
     sys.exit(0)

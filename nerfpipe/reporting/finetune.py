@@ -72,6 +72,9 @@ def plot_frames(renders: dict[str, dict[int, np.ndarray]], gt: np.ndarray, out: 
         axes[i, -1].set_title("ground truth", fontsize=8)
     for ax in axes.flat:
         ax.axis("off")
+    if box is not None:
+        title += (f"\n{box[2] - box[0]} x {box[3] - box[1]} px crops, enlarged with nearest-neighbour "
+                  "interpolation (each pixel a flat square, nothing smoothed)")
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.tight_layout(rect=(0, 0, 1, 0.93 if box is None else 0.9))
     save(fig, out)
