@@ -46,7 +46,29 @@ def machine_record(cpuinfo: str | Path = "/proc/cpuinfo") -> dict:
     flags = cpu_flags(cpuinfo)
     return {"cpu_model": model or platform.processor() or platform.machine(),
             "cpu_flags": sorted(flags & {*FAST_BF16_CPU_FLAGS, "avx512f", "avx2"}),
-            "precision_auto": resolve_precision("auto", pick_device(), flags)}
+            "precision_auto": resolve_precision("auto", pick_device(), flags),
+            "aten_cpu_capability": os.environ.get("ATEN_CPU_CAPABILITY", "")}
+
+
+def precision_record(params_file: Path, auto: str) -> str:
+    """The precision the run's stages train and score in: what ``auto`` picks where every ``precision`` key of
+    ``params_file`` is ``auto``, the one value they all set otherwise (``mixed: ...`` where they differ)."""
+    import yaml
+    values: set[str] = set()
+
+    def walk(node) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                if key == "precision" and isinstance(value, str):
+                    values.add(value)
+                else:
+                    walk(value)
+        elif isinstance(node, list):
+            for value in node:
+                walk(value)
+    walk(yaml.safe_load(params_file.read_text()))
+    picked = {auto if v == "auto" else v for v in values}
+    return picked.pop() if len(picked) == 1 else "mixed: " + ", ".join(sorted(picked))
 
 
 def main() -> None:
@@ -67,6 +89,7 @@ def main() -> None:
     stages: list[dict] = []
     current: dict | None = None
     machine = machine_record()
+    machine["precision"] = precision_record(where / "params.yaml", machine["precision_auto"])
     partial = Path(args.out).with_suffix(".partial.json")    # the stages finished so far, should the run stop
     partial.parent.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()

@@ -35,3 +35,21 @@ def test_time_to_psnr_rows_name_their_machine_or_say_it_was_not_recorded():
     assert machine_label({"cpu_flags": ["amx_bf16", "avx2", "avx512f"], "precision_auto": "bf16"}) == "AMX, bf16"
     assert machine_label({"cpu_flags": ["avx2"], "precision_auto": "fp32"}) == "AVX2, fp32"
     assert machine_label({"psnr": 25.0}) == "not recorded"
+
+
+def test_the_run_records_the_precision_its_params_set(tmp_path):
+    from bench.pipeline_time import precision_record
+    params = tmp_path / "params.yaml"
+    params.write_text("nerf:\n  train: {precision: auto}\neval_static:\n  precision: auto\n")
+    assert precision_record(params, "bf16") == "bf16"                   # every key left to auto: what auto picks
+    params.write_text("nerf:\n  train: {precision: fp32}\neval_static:\n  precision: fp32\n")
+    assert precision_record(params, "bf16") == "fp32"                   # pinned everywhere (the AVX2-kernel runs)
+    params.write_text("a: {precision: fp32}\nb: [{precision: auto}]\n")
+    assert precision_record(params, "bf16") == "mixed: bf16, fp32"
+
+
+def test_the_speed_table_names_pinned_kernels_and_precision():
+    from nerfpipe.pipeline.readme import speed_table
+    rec = {"date": "2026-12-24", "cpu_model": "AMD EPYC", "precision_auto": "bf16", "precision": "fp32",
+           "aten_cpu_capability": "avx2", "total_seconds": 60.0, "families": {}}
+    assert "| AMD EPYC, fp32 on AVX2 kernels |" in speed_table([("emulated", rec)])

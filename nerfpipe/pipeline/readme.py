@@ -60,7 +60,9 @@ def speed_table(records: list[tuple[str, dict]]) -> str:
     for label, rec in records:
         fam = rec["families"]
         parts = [sum(fam.get(f, {}).get("seconds", 0.0) for f in families) / 60 for _, families in SPEED_PARTS]
-        cpu = f"{rec.get('cpu_model') or rec.get('machine')}, {rec.get('precision_auto', '?')}"
+        kernels = rec.get("aten_cpu_capability")
+        cpu = (f"{rec.get('cpu_model') or rec.get('machine')}, {rec.get('precision', rec.get('precision_auto', '?'))}"
+               + (f" on {kernels.upper()} kernels" if kernels else ""))
         lines.append(f"| {label} | {rec['date']} | {cpu} | " + " | ".join(f"{m:.1f}" for m in parts)
                      + f" | **{rec['total_seconds'] / 60:.1f}** |")
     return "\n".join([*lines, "", "Minutes; `all` includes the checks, scenes, stability probes and the report.", "",
