@@ -25,9 +25,13 @@ COLUMNS = ("seed", "comparison", "the seed's figure", "default (procedural scene
 
 SPEED_BEGIN, SPEED_END = "<!-- speed-table:begin -->", "<!-- speed-table:end -->"
 # the timed runs the speed table shows: what ran, and its bench.pipeline_time record
+DEFAULT_TIMED = "bench/results/pipeline_time_default_zen5_bf16.json"
+DEFAULT_TIMED_FP32 = "bench/results/pipeline_time_default_zen5_fp32_avx2.json"
+LEGO_TIMED = "bench/results/pipeline_time_lego_zen5_bf16.json"
 SPEED_RUNS = (
-    ("default profile, 5 static seeds of 2500 steps", "bench/results/pipeline_time_zen5_bf16.json"),
-    ("lego profile", "bench/results/pipeline_time_lego_zen5_bf16.json"),
+    ("default profile", DEFAULT_TIMED),
+    ("default profile", DEFAULT_TIMED_FP32),
+    ("lego profile", LEGO_TIMED),
 )
 # stage families by part of the pipeline (a family missing from a run counts 0 there)
 SPEED_PARTS = (
@@ -96,12 +100,19 @@ def _metric_seconds(root: Path, size: int, metric: str) -> str:
     return f"{next(r for r in rows if r['size'] == size)[metric]:.1f}"
 
 
+def _minutes(root: Path, record: str) -> str:
+    return f"{json.loads((root / record).read_text())['total_seconds'] / 60:.0f}"
+
+
 # name -> the value as README prints it, from committed results and params
 FACTS: dict[str, Callable[[Path], str]] = {
     "report_psnr_offset": lambda root: f"{REPORT_PSNR_OFFSET_DB:.2f}",
     "msssim_seconds_400": lambda root: _metric_seconds(root, 400, "msssim"),
     "vif_seconds_400": lambda root: _metric_seconds(root, 400, "vif"),
     "default_static_steps": lambda root: str(_param(root, Path("params.yaml"), "train_static.train.steps")),
+    "default_minutes": lambda root: _minutes(root, DEFAULT_TIMED),
+    "default_minutes_fp32": lambda root: _minutes(root, DEFAULT_TIMED_FP32),
+    "lego_minutes": lambda root: _minutes(root, LEGO_TIMED),
     "lego_pretrain_steps": lambda root: str(_param(root, LEGO / "params.yaml", "pretrain.train.steps")),
     "default_mask": lambda root: f"`{_delta_masks(root)[0]['mask']}`",
     "default_mask_iou": lambda root: _per_seed([m["iou"] for m in _delta_masks(root)], ".2f"),
