@@ -19,7 +19,8 @@ from nerfpipe.pipeline import paths
 from nerfpipe.reporting.claims import TABLE_BEGIN, TABLE_END
 
 README = Path("README.md")
-LEGO_REPORT = Path("profiles/lego") / paths.REPORT
+LEGO = Path("profiles/lego")
+LEGO_REPORT = LEGO / paths.REPORT
 COLUMNS = ("seed", "comparison", "the seed's figure", "default (procedural scenes)", "lego profile (400 px)")
 
 
@@ -74,7 +75,6 @@ def speed_table(records: list[tuple[str, dict]]) -> str:
 
 
 FACT = re.compile(r"<!-- fact:(\w+) -->(.*?)<!-- /fact -->", re.S)
-LEGO = Path("profiles/lego")
 
 
 def _param(root: Path, params: Path, key: str):
