@@ -58,8 +58,8 @@ def scale_table(inp: Inputs, data: dict[str, str], device: str) -> list[str]:
         steps = sorted({int(s) for s in finetune["step"]})
         runs = int(finetune.groupby(["model", "sampler"])["seeds"].max().min())
         ft = f"evaluated at {' / '.join(f'{s:,}' for s in steps)} steps, {runs} runs per sampler and model"
-    seconds = sum(float(inp.runs(g)["train_seconds"].sum()) for g in ("ablate2d", "static", "pretrain", "finetune")
-                  if "train_seconds" in inp.runs(g))
+    runs = [inp.runs(g) for g in ("ablate2d", "static", "pretrain", "finetune")]
+    seconds = sum(float(r["train_seconds"].sum()) for r in runs if "train_seconds" in r)
     ours = {"static scene": data.get("static scene", "not run"), "dynamic scene": data.get("dynamic scene", "not run"),
             "static NeRF": _steps(static) + _seeds(static), "dynamic pretraining": _steps(pretrain) + _seeds(pretrain),
             "fine-tuning": ft, "hardware and time": f"{device}: {_hours(seconds)} of training loops in all"}
@@ -94,11 +94,11 @@ def networks_table(inp: Inputs) -> list[str]:
 
 def _capacity_architecture(inp: Inputs) -> str:
     """The default member's architecture as the capacity stage recorded it (its `default` candidate)."""
+    runs = inp.runs("capacity")
+    if runs.empty or "field_config" not in runs:
+        return ""
     parts = []
     for group in ("static", "dynamic"):
-        runs = inp.runs("capacity")
-        if runs.empty or "field_config" not in runs:
-            return ""
         rows = runs[(runs["group"] == group) & (runs["candidate"] == "default")]
         if rows.empty:
             continue
