@@ -198,9 +198,9 @@ stages:
       candidate: ${capacity.static.candidates}
     cmd: python -m stages.capacity --group static --candidate ${item.candidate}
     params:
-      - eval_static.max_views
       - capacity.steps
       - capacity.seed
+      - capacity.val_views
       - capacity.static.member
       - capacity.static.candidates.${item.candidate}
       - nerf.train
@@ -239,9 +239,9 @@ stages:
       candidate: ${capacity.dynamic.candidates}
     cmd: python -m stages.capacity --group dynamic --candidate ${item.candidate}
     params:
-      - eval_pretrain.max_views
       - capacity.steps
       - capacity.seed
+      - capacity.val_views
       - capacity.dynamic.member
       - capacity.dynamic.candidates.${item.candidate}
       - nerf.train
@@ -748,6 +748,7 @@ stages:
       - stability.steps
       - stability.seed
       - stability.stall_db
+      - stability.eval_resolution
       - nerf.train
       - nerf.field
       - train_static.train
@@ -784,6 +785,7 @@ stages:
       - stability.steps
       - stability.seed
       - stability.stall_db
+      - stability.eval_resolution
       - nerf.train
       - nerf.field
       - pretrain.train

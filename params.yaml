@@ -184,6 +184,7 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     threshold: {method: otsu, value: 0.0}   # otsu | quantile (value in (0, 1)) | absolute (value >= 0)
     precision: auto         # bf16 only where native: emulated bf16 took 83 s a map on 2 AVX2 cores, fp32 13-18 s
     chunk: 4096
+    resolution: 0           # the maps at this width, each value standing for its block of pixels (0: every pixel)
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
   start_seeds: [0, 1]       # the pretrained runs (pretrain.seeds) the runs continue, each guided by its own weight
@@ -223,6 +224,7 @@ stability:                  # where methods fail: short runs with the learning r
   static: [nerf5d_nope]   # members of train_static.variants
   dynamic: [dnerf]                # members of pretrain.models
   stall_db: 1.0             # less than this above the background's PSNR: stalled
+  eval_resolution: 0        # the held-out views scored at this width (0: the scene's)
 
 capacity:                   # right-sizing: every candidate trains `steps` steps on its scene and is scored on the
                             # validation views (never the test views); the choice is the one with the fewest
@@ -231,6 +233,7 @@ capacity:                   # right-sizing: every candidate trains `steps` steps
   steps: 200
   seed: 0
   tolerance_db: 0.5
+  val_views: 0              # validation views each candidate is scored on, spread over the split (0: all)
   static:
     member: nerf5d          # the member of train_static.variants whose keys the candidates override
     candidates:

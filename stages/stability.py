@@ -27,7 +27,7 @@ def configure(params, args) -> StabilityRun:
         raise ConfigError(f"stability.{args.group}: {args.member!r} is `model: auto`; a stability probe needs a "
                           f"member with a field of its own")
     return StabilityRun(member, load_section(StabilityConfig, "stability", params,
-                                             keys=("steps", "seed", "stall_db")))
+                                             keys=("steps", "seed", "stall_db", "eval_resolution")))
 
 
 def run(cfg: StabilityRun, args) -> None:

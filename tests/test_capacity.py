@@ -85,3 +85,23 @@ def test_auto_members_pass_the_whole_check_with_the_sized_members_kind():
     params["weightmaps"]["delta"]["model"] = "auto"          # sized on tnerf: no deformation
     with pytest.raises(ConfigError, match=r"weightmaps\.delta\.model: 'auto' is a 'tnerf' field"):
         check_all(params)
+
+
+def test_a_candidate_is_scored_on_capacity_val_views_spread_over_the_split(monkeypatch):
+    from nerfpipe.config.nerf import CapacityConfig, FieldConfig, NeRFTrainConfig
+    from nerfpipe.config.scenes import SceneLoadConfig
+    from nerfpipe.pipeline import capacity as capacity_module
+    loads = []
+
+    def fake_load(cfg, scene, split, *, dynamic, max_frames=None, spread_frames=None):
+        loads.append((split, max_frames, spread_frames))
+    monkeypatch.setattr(capacity_module, "load_split", fake_load)
+    monkeypatch.setattr(capacity_module, "train_nerf", lambda *a, **k: (_ for _ in ()).throw(RuntimeError("train")))
+    for views, spread in ((10, 10), (0, None)):
+        loads.clear()
+        run = capacity_module.CapacityRun(FieldConfig(), NeRFTrainConfig(eval_views=2), SceneLoadConfig(),
+                                          CapacityConfig(steps=5, val_views=views))
+        with pytest.raises(RuntimeError, match="train"):
+            capacity_module.capacity_candidate("static", "tiny", run)
+        # the training monitor is the first eval_views views; the score is on val_views spread (None: all)
+        assert loads == [("train", None, None), ("val", 2, None), ("val", None, spread)]

@@ -163,6 +163,22 @@ def test_the_colour_masks_model_must_be_pretrained_where_a_colour_mask_is_scored
     check_all(bad)
 
 
+def test_check_params_refuses_a_delta_map_width_that_does_not_tile_the_frames():
+    import copy
+
+    from nerfpipe.config.pipeline import check_all
+    from nerfpipe.core.params import load_params
+    params = load_params(REPO / "params.yaml")
+    width = params["data"]["dynamic"]["resolution"]
+    bad = copy.deepcopy(params)
+    bad["weightmaps"]["delta"]["resolution"] = width - 1
+    with pytest.raises(ConfigError, match=rf"weightmaps\.delta\.resolution: {width - 1} does not divide "
+                                          rf"data\.dynamic\.resolution {width}"):
+        check_all(bad)
+    bad["weightmaps"]["delta"]["resolution"] = width // 2
+    check_all(bad)
+
+
 @pytest.mark.parametrize("edit, message", [
     (lambda p: p["eval_pretrain"].update(crop=40),
      r"eval_pretrain\.crop: got 40, but msssim needs images of at least 44 px"),

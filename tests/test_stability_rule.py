@@ -33,3 +33,24 @@ def test_background_psnr_is_the_psnr_of_an_empty_field():
     black = np.mean([10 * math.log10(1 / 0.25), 10 * math.log10(1 / 0.81)])
     assert background_psnr(frames, white_background=False) == pytest.approx(black, abs=1e-6)
     assert math.isnan(background_psnr(frames[:0], white_background=True))
+
+
+def test_a_probe_scores_the_validation_views_at_its_own_width(monkeypatch):
+    """The probe trains on the scene's frames and scores ``eval_views`` validation views at ``eval_resolution``."""
+    from nerfpipe.config.nerf import FieldConfig, MemberRun, NeRFTrainConfig, StabilityConfig
+    from nerfpipe.config.scenes import SceneLoadConfig
+    from nerfpipe.pipeline import stability as probe_module
+    loads = []
+
+    def fake_load(cfg, scene, split, *, dynamic, max_frames=None, spread_frames=None):
+        loads.append((split, cfg.resolution, max_frames))
+        if split == "val":
+            raise RuntimeError("loaded")              # stop before any training
+    monkeypatch.setattr(probe_module, "load_split", fake_load)
+    member = MemberRun(FieldConfig(), NeRFTrainConfig(eval_views=2), SceneLoadConfig(resolution=400))
+    for width, expected in ((100, 100), (0, 400)):
+        loads.clear()
+        with pytest.raises(RuntimeError, match="loaded"):
+            probe_module.stability_probe("static", "nerf5d", 1.0, probe_module.StabilityRun(
+                member, StabilityConfig(steps=5, eval_resolution=width)))
+        assert loads == [("train", 400, None), ("val", expected, 2)]

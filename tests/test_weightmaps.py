@@ -368,3 +368,43 @@ def test_otsu_by_hand_on_three_levels():
     # splits: {0} | {0.2, 4}: 0.75 * 0.25 * 2.1^2 = 0.827; {0, 0.2} | {4}: 0.875 * 0.125 * (4 - 0.4 / 14)^2 = 1.72
     assert otsu_threshold(values) == pytest.approx(2.1)
     assert otsu_threshold(np.array([3.0, 3.0])) == 3.0 and otsu_threshold(np.array([])) == float("inf")
+
+
+# ---------------------------------------------------------------------------------------- maps at a lower width
+def test_expand_blocks_by_hand():
+    from nerfpipe.guided.weightmaps import expand_blocks
+    values = np.array([[[1.0, 2.0], [3.0, 4.0]]])                   # (1, 2, 2)
+    assert expand_blocks(values, 2).tolist() == [[[1, 1, 2, 2], [1, 1, 2, 2], [3, 3, 4, 4], [3, 3, 4, 4]]]
+    assert expand_blocks(values, 1).tolist() == values.tolist()
+    with pytest.raises(ValueError, match="factor must be >= 1, got 0"):
+        expand_blocks(values, 0)
+
+
+def test_a_map_at_half_the_width_expanded_covers_the_full_size_motion():
+    import dataclasses
+
+    from nerfpipe.guided.weightmaps import expand_blocks, variant_mask
+    full = dataclasses.replace(_box_scene(h=32, w=32), focal=80.0)      # the same camera at twice the width
+    half = _box_scene(h=16, w=16)
+    deformation = lambda x, t: torch.where(_box(float(t[0]))(x)[:, None], torch.tensor([-0.3 * float(t[0]), 0, 0]),
+                                           0.0)
+    density = lambda x, t: _box(float(t[0]))(x).float() * 50.0
+    values = delta_map(deformation, half, 64, torch.device("cpu"), density=density).reshape(len(half), 16, 16)
+    expanded = expand_blocks(values, 2).reshape(len(full), -1)
+    variant = _variant("render_per_frame")          # at full width this variant's mask is the motion (IoU 1)
+    mask, _ = variant_mask(expanded, full.times, variant, "otsu", 0.0)
+    iou = mask_scores(mask, _truth(full))["iou"]
+    # misses only along the box's edges, where a block straddles it (0.84 here); columns flipped (the box moves along x) far lower
+    assert iou > 0.8, iou
+    flipped, _ = variant_mask(expanded.reshape(-1, 32, 32)[:, :, ::-1].reshape(len(full), -1), full.times,
+                              variant, "otsu", 0.0)
+    assert mask_scores(flipped, _truth(full))["iou"] < 0.6
+
+
+def test_the_map_width_must_divide_the_frames_width():
+    from nerfpipe.config.finetune import map_factor
+    assert map_factor(DeltaMapConfig(), 400) == 1 and map_factor(DeltaMapConfig(resolution=200), 400) == 2
+    for bad in (300, 800):
+        with pytest.raises(ConfigError, match=rf"weightmaps\.delta\.resolution: {bad} does not divide "
+                                              r"data\.dynamic\.resolution 400; allowed: 0 \(every pixel\)"):
+            map_factor(DeltaMapConfig(resolution=bad), 400)

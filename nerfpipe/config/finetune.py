@@ -103,11 +103,25 @@ class DeltaMapConfig:
     threshold: ThresholdConfig = spec(default_factory=ThresholdConfig)
     precision: Precision = "auto"
     chunk: int = spec(4096, lo=64, hi=1 << 22)
+    # the maps are computed on the training frames loaded at this width, each value then standing for its block
+    # of full-size pixels (0: every pixel); a divisor of data.dynamic.resolution
+    resolution: int = spec(0, lo=0, hi=100_000)
 
     def validate(self, path: str) -> None:
         if self.mask not in self.variants:
             raise ConfigError(f"{path}.mask: {self.mask!r} is not among {path}.variants {list(self.variants)}; "
                               f"the mask the sampler uses is scored with the others")
+
+
+def map_factor(delta: DeltaMapConfig, frames_width: int) -> int:
+    """How many full-size pixels a delta-map value stands for along each axis: 1, or the training frames' width
+    (``data.dynamic.resolution``) over ``delta.resolution``, which must divide it."""
+    if not delta.resolution:
+        return 1
+    if delta.resolution > frames_width or frames_width % delta.resolution:
+        raise ConfigError(f"weightmaps.delta.resolution: {delta.resolution} does not divide data.dynamic.resolution "
+                          f"{frames_width}; allowed: 0 (every pixel) or a divisor of {frames_width}")
+    return frames_width // delta.resolution
 
 
 @dataclass(frozen=True)

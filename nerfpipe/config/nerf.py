@@ -283,6 +283,9 @@ class StabilityConfig:
     steps: int = spec(300, lo=1, hi=1_000_000)
     seed: int = spec(0, lo=0)
     stall_db: float = spec(1.0, lo=0.0, hi=100.0)          # less than this above an empty field's PSNR: stalled
+    # the held-out views scored at this width (0: the scene's): the outcome needs a PSNR and an opacity, not a
+    # full-size image, and a probe's field is still dense, so its render costs every sample of every ray
+    eval_resolution: int = spec(0, lo=0, hi=100_000)
 
 
 @dataclass(frozen=True)
@@ -292,5 +295,6 @@ class CapacityConfig:
     steps: int = spec(300, lo=1, hi=1_000_000)
     seed: int = spec(0, lo=0)
     tolerance_db: float = spec(0.5, lo=0.0, hi=100.0)
+    val_views: int = spec(0, lo=0, hi=100_000)            # validation views scored, spread over the split (0: all)
 
 

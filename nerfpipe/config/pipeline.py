@@ -17,6 +17,7 @@ from nerfpipe.config.finetune import (
     MSEMapConfig,
     eval_steps,
     load_start_seeds,
+    map_factor,
     sampler_knobs,
 )
 from nerfpipe.config.fit2d import Fit2DModelConfig, Fit2DTrainConfig, ImageDataConfig
@@ -72,7 +73,7 @@ def check_all(params: Mapping) -> list[str]:
     _only(params, "finetune", ("seeds", "start_seeds", "eval_at", "train", *SAMPLERS))
     for sampler in SAMPLERS:
         _only(params, f"finetune.{sampler}", ("models", *sampler_knobs(sampler)))
-    _only(params, "stability", ("steps", "seed", "stall_db", "lr_scales", "static", "dynamic"))
+    _only(params, "stability", ("steps", "seed", "stall_db", "eval_resolution", "lr_scales", "static", "dynamic"))
     load_section(ImageDataConfig, "data", params, keys=("image", "image_size"))
     load_section(StaticSceneConfig, "data.static", params)
     load_section(DynamicSceneConfig, "data.dynamic", params)
@@ -98,6 +99,8 @@ def check_all(params: Mapping) -> list[str]:
             raise ConfigError(f"weightmaps.delta.model: {cfg.model!r} is a "
                               f"{members['pretrain'][cfg.model].field!r} field without a deformation; name a "
                               f"model whose field deforms ({', '.join(k for k, f in FIELDS.items() if f.deforms)})")
+        if kind == "delta":
+            map_factor(cfg, section(params, "data.dynamic.resolution"))
 
     load_list("finetune.seeds", params)
     load_start_seeds(params)
@@ -108,7 +111,7 @@ def check_all(params: Mapping) -> list[str]:
         load_section(SAMPLERS[sampler].knobs, f"finetune.{sampler}", params, keys=sampler_knobs(sampler))
     load_section(EvalFinetuneConfig, "eval_finetune", params)
 
-    load_section(StabilityConfig, "stability", params, keys=("steps", "seed", "stall_db"))
+    load_section(StabilityConfig, "stability", params, keys=("steps", "seed", "stall_db", "eval_resolution"))
     for i, scale in enumerate(load_list("stability.lr_scales", params, float)):
         if not scale > 0:
             raise ConfigError(f"stability.lr_scales[{i}]: got {scale!r}, allowed: > 0 (a multiple of the learning rate)")
@@ -118,8 +121,8 @@ def check_all(params: Mapping) -> list[str]:
             if is_auto(section(params, f"{g.stage}.{g.members}.{name}")):
                 raise ConfigError(f"stability.{group}[{i}]: {name!r} is `model: auto`; a stability probe needs a "
                                   f"member with a field of its own")
-    _only(params, "capacity", ("steps", "seed", "tolerance_db", *TRAINING_GROUPS))
-    load_section(CapacityConfig, "capacity", params, keys=("steps", "seed", "tolerance_db"))
+    _only(params, "capacity", ("steps", "seed", "tolerance_db", "val_views", *TRAINING_GROUPS))
+    load_section(CapacityConfig, "capacity", params, keys=("steps", "seed", "tolerance_db", "val_views"))
     load_section(ReportConfig, "report", params)
     _check_metric_sizes(params)
     return list(params)

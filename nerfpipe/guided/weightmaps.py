@@ -104,6 +104,14 @@ def block_mean(values: np.ndarray, patch: int) -> np.ndarray:
     return np.repeat(np.repeat(means, patch, axis=-2), patch, axis=-1)[..., :h, :w]
 
 
+def expand_blocks(values: np.ndarray, factor: int) -> np.ndarray:
+    """``values`` (..., h, w) with each value repeated over a ``factor`` x ``factor`` block: (..., h*factor, w*factor).
+    A map computed on frames loaded at 1/factor of the width stands for the pixels each of its rays covers."""
+    if factor < 1:
+        raise ValueError(f"factor must be >= 1, got {factor}")
+    return np.repeat(np.repeat(values, factor, axis=-2), factor, axis=-1)
+
+
 def mse_weights(renders: np.ndarray, targets: np.ndarray, patch: int, exponent: float) -> tuple[np.ndarray, dict]:
     """Per-pixel weights (N*H*W,) float64 summing to 1 (or all zero when the model is perfect), and stats.
 

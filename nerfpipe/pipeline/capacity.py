@@ -30,18 +30,18 @@ class CapacityRun:
     train: NeRFTrainConfig
     data: SceneLoadConfig
     probe: CapacityConfig
-    val_views: int = 0            # validation views scored, spread over the split (0: all)
 
 
 def capacity_candidate(group: str, candidate: str, cfg: CapacityRun) -> dict:
-    """Train ``candidate`` for ``capacity.steps`` and score it on the validation views (``val_views`` spread over
-    them, 0: all; model selection never sees the test views); writes ``metrics/capacity/<group>-<candidate>.json``."""
+    """Train ``candidate`` for ``capacity.steps`` and score it on ``capacity.val_views`` validation views spread
+    over the split (0: all; model selection never sees the test views); writes
+    ``metrics/capacity/<group>-<candidate>.json``."""
     scene, dynamic = paths.scene_dir(group), cfg.field.dynamic
     train_cfg = dataclasses.replace(cfg.train, steps=cfg.probe.steps, eval_every=cfg.probe.steps,
                                     checkpoint_every=cfg.probe.steps)
     train = load_split(cfg.data, scene, "train", dynamic=dynamic)
     monitor = load_split(cfg.data, scene, "val", dynamic=dynamic, max_frames=train_cfg.eval_views)
-    val = load_split(cfg.data, scene, "val", dynamic=dynamic, spread_frames=cfg.val_views or None)
+    val = load_split(cfg.data, scene, "val", dynamic=dynamic, spread_frames=cfg.probe.val_views or None)
     device = pick_device()
     with tempfile.TemporaryDirectory() as work:     # only the scores are kept
         summary = train_nerf(cfg.field, train_cfg, train, monitor, work, seed=cfg.probe.seed, device=device,

@@ -30,7 +30,8 @@ def stability_name(member: str, lr_scale: float) -> str:
 
 
 def stability_probe(group: str, member_name: str, lr_scale: float, cfg: StabilityRun) -> dict:
-    """A short run of a training member with its learning rate (and final rate) times ``lr_scale``; writes
+    """A short run of a training member with its learning rate (and final rate) times ``lr_scale``, scored on
+    ``nerf.train.eval_views`` validation views at ``stability.eval_resolution`` (0: the scene's); writes
     ``metrics/stability/<member>-x<scale>.json`` with the outcome (:func:`nerfpipe.evaluation.stability.outcome`)."""
     member, probe = cfg.member, cfg.probe
     scene = paths.scene_dir(group)
@@ -39,7 +40,9 @@ def stability_probe(group: str, member_name: str, lr_scale: float, cfg: Stabilit
                                     checkpoint_every=10 ** 9, stop_collapsed_after=0)
     dynamic = member.field.dynamic
     train = load_split(member.data, scene, "train", dynamic=dynamic)
-    val = load_split(member.data, scene, "val", dynamic=dynamic, max_frames=train_cfg.eval_views)
+    val_data = (dataclasses.replace(member.data, resolution=probe.eval_resolution) if probe.eval_resolution
+                else member.data)
+    val = load_split(val_data, scene, "val", dynamic=dynamic, max_frames=train_cfg.eval_views)
     result = {"member": member_name, "group": group, "lr_scale": lr_scale, "lr": train_cfg.lr, "steps": probe.steps,
               "diverged_at": None}
     with tempfile.TemporaryDirectory() as work:     # the model itself is not kept: only what became of it

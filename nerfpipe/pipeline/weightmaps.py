@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from nerfpipe.config.finetune import MASK_VARIANTS, DeltaMapConfig, MSEMapConfig
+from nerfpipe.config.finetune import MASK_VARIANTS, DeltaMapConfig, MSEMapConfig, map_factor
 from nerfpipe.config.scenes import SceneLoadConfig
 from nerfpipe.core.files import write_json
 from nerfpipe.core.measure import peak_rss_mb
@@ -23,6 +23,7 @@ from nerfpipe.guided.weightmaps import (
     HIT_OPACITY,
     colour_maps,
     delta_map,
+    expand_blocks,
     mask_scores,
     mse_weights,
     occupancy_maps,
@@ -99,20 +100,28 @@ def _source_map(source: str, seed: int, cfg: DeltaMapConfig, train, device) -> n
                               times=np.linspace(0.0, 1.0, cfg.occupancy_times), **where)
 
 
-def score_masks(seed: int, m: DeltaMapConfig, train) -> tuple[dict[str, np.ndarray], dict[str, tuple]]:
+def score_masks(seed: int, m: DeltaMapConfig, train, map_frames=None) -> tuple[dict[str, np.ndarray],
+                                                                                dict[str, tuple]]:
     """Every variant of ``m.variants`` from the pretrained models of ``seed`` on the training frames ``train``: the
     source maps (N, H*W) by name, and per variant its mask (N, H*W) with its scores (threshold, mask fraction,
-    seconds and, where the scene has ground-truth motion, IoU, precision and recall)."""
+    seconds and, where the scene has ground-truth motion, IoU, precision and recall). ``map_frames``: the same
+    frames at a width that divides ``train``'s, on which the maps are computed and then expanded to full size."""
     device = pick_device()
+    map_frames = train if map_frames is None else map_frames
+    factor = train.W // map_frames.W
+    if (map_frames.H * factor, map_frames.W * factor) != (train.H, train.W) or len(map_frames) != len(train):
+        raise ValueError(f"map frames {len(map_frames)} x {map_frames.H} x {map_frames.W} do not tile the training "
+                         f"frames {len(train)} x {train.H} x {train.W}")
     n, size = len(train), train.H * train.W
     maps, seconds = {}, {}
     for source in dict.fromkeys(MASK_VARIANTS[v].source for v in m.variants):
         if source in maps:                  # the colour maps come from one pass of renders
             continue
         t0 = time.perf_counter()
-        got = _source_map(source, seed, m, train, device)
+        got = _source_map(source, seed, m, map_frames, device)
         for name, values in (got.items() if isinstance(got, dict) else ((source, got),)):
-            maps[name] = values.reshape(n, size)
+            values = values.reshape(n, map_frames.H, map_frames.W)
+            maps[name] = (expand_blocks(values, factor) if factor > 1 else values).reshape(n, size)
             seconds[name] = time.perf_counter() - t0
     variants = {}
     for name in m.variants:
@@ -134,9 +143,13 @@ def delta_mask(seed: int, cfg: MapRun) -> dict:
     against the ground-truth motion masks where the scene has them; the sampler's (``weightmaps.delta.mask``) is
     ``mask.npy``, its map ``delta.npy`` (``metrics/weightmaps/delta-<seed>.json`` holds every variant's scores)."""
     m = dataclasses.replace(cfg.map, precision=resolve_precision(cfg.map.precision, pick_device()))
+    factor = map_factor(m, cfg.data.resolution)
     train = load_split(cfg.data, paths.scene_dir("dynamic"), "train", dynamic=True)
+    map_frames = (train if factor == 1 else
+                  load_split(dataclasses.replace(cfg.data, resolution=m.resolution), paths.scene_dir("dynamic"),
+                             "train", dynamic=True))
     n = len(train)
-    maps, variants = score_masks(seed, m, train)
+    maps, variants = score_masks(seed, m, train, map_frames)
     mask, chosen = variants[m.mask]
     if not mask.any():
         hits = "" if "opacity" not in maps else (f"; {100 * float((maps['opacity'] > HIT_OPACITY).mean()):.1f} % of "
@@ -149,10 +162,12 @@ def delta_mask(seed: int, cfg: MapRun) -> dict:
     np.save(out / "delta.npy", delta.astype(np.float32))
     np.save(out / "mask.npy", mask.reshape(-1))
     info = {"model": m.model, "seed": seed, "mask": m.mask, "n_samples": m.n_samples, "method": m.threshold.method,
+            **({"map_resolution": m.resolution} if factor > 1 else {}),
             "map_precision": m.precision, **chosen, "map_seconds": chosen["seconds"], "peak_rss_mb": peak_rss_mb(),
             "variants": {name: scores for name, (_, scores) in variants.items()}}
     write_json(info, out / "info.json")
-    write_json({k: v for k, v in info.items() if k != "map_precision"}, paths.metrics_file("weightmaps", f"delta-{seed}"))
+    write_json({k: v for k, v in info.items() if k != "map_precision"},
+               paths.metrics_file("weightmaps", f"delta-{seed}"))
     plot_delta_map(delta.reshape(n, train.H, train.W), mask.reshape(n, train.H, train.W), train.images,
                    train.masks, paths.figure_dir("weightmaps") / f"delta-{seed}.png", seed=seed, scores=chosen,
                    variant=m.mask, map_label=MAP_LABELS[MASK_VARIANTS[m.mask].source])

@@ -194,9 +194,9 @@ stages:
       candidate: ${capacity.static.candidates}
     cmd: PYTHONPATH=../.. python -m stages.capacity --group static --candidate ${item.candidate}
     params:
-      - eval_static.max_views
       - capacity.steps
       - capacity.seed
+      - capacity.val_views
       - capacity.static.member
       - capacity.static.candidates.${item.candidate}
       - nerf.train
@@ -235,9 +235,9 @@ stages:
       candidate: ${capacity.dynamic.candidates}
     cmd: PYTHONPATH=../.. python -m stages.capacity --group dynamic --candidate ${item.candidate}
     params:
-      - eval_pretrain.max_views
       - capacity.steps
       - capacity.seed
+      - capacity.val_views
       - capacity.dynamic.member
       - capacity.dynamic.candidates.${item.candidate}
       - nerf.train
@@ -744,6 +744,7 @@ stages:
       - stability.steps
       - stability.seed
       - stability.stall_db
+      - stability.eval_resolution
       - nerf.train
       - nerf.field
       - train_static.train
@@ -780,6 +781,7 @@ stages:
       - stability.steps
       - stability.seed
       - stability.stall_db
+      - stability.eval_resolution
       - nerf.train
       - nerf.field
       - pretrain.train

@@ -95,7 +95,7 @@ nerf:                       # shared by both NeRF training groups (train_static,
 train_static:
   seeds: [0, 1]             # the issue's minimum: 2 training seeds (the seed report trained one)
   train:                    # over nerf.train
-    steps: 1500             # the seed: 140k; here sized to the profile's budget
+    steps: 1000             # the seed: 140k; here sized to the profile's budget
     eval_every: 250         # and a collapsed run stops at step 500 (nerf.train.stop_collapsed_after)
     checkpoint_every: 500
   defaults:                 # over nerf.field; a variant's own keys win
@@ -126,7 +126,7 @@ eval_static:
 pretrain:
   seeds: [0, 1]             # the T-NeRF / D-NeRF comparison; fine-tuning continues finetune.start_seeds
   train:                    # over nerf.train (the report pretrained both "to 50k" steps)
-    steps: 1500             # P: the seed's 50k; the fine-tuning runs to 4.0 P dominate the profile's cost
+    steps: 1000             # P: the seed's 50k; the fine-tuning runs to 4.0 P dominate the profile's cost
     background: random      # the README's dynamic recipes on real scenes (white fog otherwise)
     eval_every: 500
     checkpoint_every: 500
@@ -136,7 +136,9 @@ pretrain:
     # the README's recipes on the 400 px D-NeRF scenes (docs/results/spacetime-fields.md)
     tnerf: {field: tnerf, time_freqs: 6, width: 128, sigma_activation: relu}
     dnerf: {field: dnerf, time_freqs: 4, deform_depth: 4, deform_width: 64, deform_skips: [], deform_xyz_freqs: 10,
-            deform_l1: 0.0, deform_head_init: zero, width: 128, n_coarse: 192, lr_scale: 0.25}
+            deform_l1: 0.0, deform_head_init: zero, width: 128, lr_scale: 0.25}
+    # (n_coarse 192, the README's recipe: 20.5-20.8 dB at 1900 steps against 20.4 at 96, for 1.2x the step and 1.8x
+    # the render; docs/PERFORMANCE.md)
     kplanes: {field: kplanes, plane_resolutions: [64, 128, 256], plane_channels: 16, time_resolution: 13, depth: 2,
               width: 64, skips: [], tv_weight: 1.0e-4, time_smooth_weight: 0.1, time_l1_weight: 1.0e-4,
               lr_scale: 2.5}
@@ -186,6 +188,7 @@ weightmaps:                 # report Secs. 5-6: what guides the fine-tuning samp
     threshold: {method: otsu, value: 0.0}   # otsu | quantile (value in (0, 1)) | absolute (value >= 0)
     precision: auto         # bf16 only where native: emulated bf16 took 83 s a map on 2 AVX2 cores, fp32 13-18 s
     chunk: 4096
+    resolution: 200         # the maps at 200 px, each value standing for a 2 x 2 block (occupancy map 350 s at 400)
 
 finetune:                   # continue each pretrained model with a pixel sampler (same start, rays, steps, frames)
   start_seeds: [0]          # the pretrained runs (pretrain.seeds) the runs continue, each guided by its own weight
@@ -223,6 +226,7 @@ stability:                  # where methods fail: short runs with the learning r
   static: [nerf5d_nope]   # members of train_static.variants
   dynamic: [dnerf]                # members of pretrain.models
   stall_db: 1.0             # less than this above the background's PSNR: stalled
+  eval_resolution: 100      # a probe's field is still dense: 2 views at 400 px cost 67 s, at 100 px 16x less
 
 capacity:                   # right-sizing: every candidate trains `steps` steps on its scene and is scored on the
                             # validation views (never the test views); the choice is the one with the fewest
@@ -231,9 +235,10 @@ capacity:                   # right-sizing: every candidate trains `steps` steps
   steps: 200
   seed: 0
   tolerance_db: 0.5
+  val_views: 10             # of the 100 val views (lego) and 11 val frames (dnerf/lego), spread over the split
   static:
     member: nerf5d          # the member of train_static.variants whose keys the candidates override
-    candidates:             # each scored on 50 val views at 400 px (2.6 s a view after 200 steps): two, not three
+    candidates:             # each scored on capacity.val_views views at 400 px (2.6 s a view after 200 steps)
       tiny:     {depth: 2, width: 64, xyz_freqs: 6}
       default:  {}
   dynamic:
