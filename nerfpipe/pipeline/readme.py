@@ -28,7 +28,7 @@ SPEED_BEGIN, SPEED_END = "<!-- speed-table:begin -->", "<!-- speed-table:end -->
 # the timed runs the speed table shows: what ran, and its bench.pipeline_time record
 DEFAULT_TIMED = "bench/results/pipeline_time_default_zen5_bf16.json"
 DEFAULT_TIMED_FP32 = "bench/results/pipeline_time_default_zen5_fp32_avx2.json"
-LEGO_TIMED = "bench/results/pipeline_time_lego_zen5_bf16.json"
+LEGO_TIMED = "bench/results/pipeline_time_lego_zen5_bf16_p1000.json"
 SPEED_RUNS = (
     ("default profile", DEFAULT_TIMED),
     ("default profile", DEFAULT_TIMED_FP32),
