@@ -87,6 +87,14 @@ def occupancy_change(density: Callable[[torch.Tensor, torch.Tensor], torch.Tenso
     return change
 
 
+def expand_blocks(values: np.ndarray, factor: int) -> np.ndarray:
+    """``values`` (..., h, w) with each value repeated over a ``factor`` x ``factor`` block: (..., h*factor, w*factor).
+    A map computed on frames loaded at 1/factor of the width stands for the pixels each of its rays covers."""
+    if factor < 1:
+        raise ValueError(f"factor must be >= 1, got {factor}")
+    return np.repeat(np.repeat(values, factor, axis=-2), factor, axis=-1)
+
+
 def block_mean(values: np.ndarray, patch: int) -> np.ndarray:
     """Each pixel of ``values`` (..., H, W) replaced by the mean of its ``patch`` x ``patch`` block; blocks start at
     the top-left corner and the last row / column of blocks may be smaller (kept, not cropped)."""
@@ -101,15 +109,7 @@ def block_mean(values: np.ndarray, patch: int) -> np.ndarray:
     sums = padded.reshape(*lead, nh, patch, nw, patch).sum(axis=(-3, -1))
     n = counts.reshape(nh, patch, nw, patch).sum(axis=(-3, -1))
     means = sums / n
-    return np.repeat(np.repeat(means, patch, axis=-2), patch, axis=-1)[..., :h, :w]
-
-
-def expand_blocks(values: np.ndarray, factor: int) -> np.ndarray:
-    """``values`` (..., h, w) with each value repeated over a ``factor`` x ``factor`` block: (..., h*factor, w*factor).
-    A map computed on frames loaded at 1/factor of the width stands for the pixels each of its rays covers."""
-    if factor < 1:
-        raise ValueError(f"factor must be >= 1, got {factor}")
-    return np.repeat(np.repeat(values, factor, axis=-2), factor, axis=-1)
+    return expand_blocks(means, patch)[..., :h, :w]
 
 
 def mse_weights(renders: np.ndarray, targets: np.ndarray, patch: int, exponent: float) -> tuple[np.ndarray, dict]:
