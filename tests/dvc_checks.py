@@ -139,6 +139,28 @@ def lock_problems(repo: Path) -> list[str]:
     return problems
 
 
+def stale_lock_stages(repo: Path, dvcfile: str = "dvc.yaml") -> list[str]:
+    """Stages that ``repo``'s dvc.lock records but its dvc.yaml no longer has (a renamed or removed stage or sweep
+    member). DVC never drops them, and it parses and rewrites the whole lock after every stage it runs."""
+    lock = Path(repo) / Path(dvcfile).with_suffix(".lock")
+    if not lock.is_file():
+        return []
+    names = {record["name"] for record in stage_records(repo, dvcfile)}
+    recorded = (yaml.safe_load(lock.read_text()) or {}).get("stages", {})
+    return [name for name in recorded if name not in names]
+
+
+def prune_lock(repo: Path, dvcfile: str = "dvc.yaml") -> list[str]:
+    """Drop :func:`stale_lock_stages` from the lock through DVC's own YAML round trip (its formatting kept)."""
+    from dvc.utils.serialize import modify_yaml
+    stale = stale_lock_stages(repo, dvcfile)
+    if stale:
+        with modify_yaml(Path(repo) / Path(dvcfile).with_suffix(".lock")) as data:
+            for name in stale:
+                del data["stages"][name]
+    return stale
+
+
 def audit_records(folder: Path) -> list[dict]:
     """The per-process file records of tests/audit/sitecustomize.py (one JSON per process) in ``folder``."""
     import json
@@ -370,7 +392,8 @@ _CODE_DEP = re.compile(r"^(\s+)- (?:stages|nerfpipe)/")
 
 
 USAGE = """usage: python -m tests.dvc_checks --write-deps   (rewrites the code deps of dvc.yaml and the profiles')
-       python -m tests.dvc_checks --lock          (the committed results and deps match dvc.lock)"""
+       python -m tests.dvc_checks --lock          (the committed results and deps match dvc.lock)
+       python -m tests.dvc_checks --prune-lock    (drops the lock entries of stages dvc.yaml no longer has)"""
 
 
 if __name__ == "__main__":
@@ -378,6 +401,10 @@ if __name__ == "__main__":
     if sys.argv[1:] == ["--write-deps"]:
         print("code deps rewritten:", ", ".join(write_deps(root)) or "none")
         print("profiles rewritten:", ", ".join(write_profiles(root)) or "none")
+    elif sys.argv[1:] == ["--prune-lock"]:
+        for folder in [root, *profile_dirs(root)]:
+            dvcfile = (folder / "dvc.yaml").relative_to(root).as_posix()
+            print(f"{dvcfile}: dropped {len(prune_lock(root, dvcfile))} stale lock entries")
     elif sys.argv[1:] == ["--lock"]:
         found = lock_problems(root)
         print("\n".join(found) or "dvc.lock matches every committed result and dep")

@@ -25,6 +25,26 @@ def test_every_result_file_is_written_by_a_stage():
     assert orphan_results(REPO) == []
 
 
+def test_no_lock_entry_outlives_its_stage():
+    # DVC parses and rewrites the whole lock after every stage it runs, so a dead entry costs every stage time
+    for folder in [REPO, *dvc_checks.profile_dirs(REPO)]:
+        dvcfile = (folder / "dvc.yaml").relative_to(REPO).as_posix()
+        assert dvc_checks.stale_lock_stages(REPO, dvcfile) == [], "python -m tests.dvc_checks --prune-lock"
+
+
+def test_a_stale_lock_entry_is_caught_and_pruned(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    lock = repo / "dvc.lock"
+    text = (REPO / "dvc.lock").read_text()           # the copy starts without a lock
+    entry = re.search(r"\n  table2d:\n.*?(?=\n  [a-z_0-9@-]+:\n)", text, re.S).group(0)
+    lock.write_text(text + entry.replace("  table2d:", "  table2d_removed:", 1) + "\n")
+    assert dvc_checks.stale_lock_stages(repo) == ["table2d_removed"]
+    assert dvc_checks.prune_lock(repo) == ["table2d_removed"]
+    assert dvc_checks.stale_lock_stages(repo) == []
+    pruned = yaml.safe_load(lock.read_text())["stages"]
+    assert pruned == yaml.safe_load(text)["stages"]          # every live entry kept as it was
+
+
 def test_a_left_over_metrics_file_is_caught(tmp_path):
     repo = copy_repo(tmp_path / "repo")
     stray = repo / "metrics/capacity/dynamic-huge.json"
