@@ -29,6 +29,9 @@ SPEED_BEGIN, SPEED_END = "<!-- speed-table:begin -->", "<!-- speed-table:end -->
 DEFAULT_TIMED = "bench/results/pipeline_time_default_zen5_bf16.json"
 DEFAULT_TIMED_FP32 = "bench/results/pipeline_time_default_zen5_fp32_avx2.json"
 LEGO_TIMED = "bench/results/pipeline_time_lego_zen5_bf16_p1000.json"
+# bench.estimate_without_bf16 of the bf16 runs above: their time on 2 cores without native bf16
+DEFAULT_ESTIMATE = "bench/results/estimate_without_bf16_default.json"
+LEGO_ESTIMATE = "bench/results/estimate_without_bf16_lego.json"
 SPEED_RUNS = (
     ("default profile", DEFAULT_TIMED),
     ("default profile", DEFAULT_TIMED_FP32),
@@ -104,6 +107,14 @@ def _minutes(root: Path, record: str) -> str:
     return f"{json.loads((root / record).read_text())['total_seconds'] / 60:.0f}"
 
 
+def _estimated_minutes(root: Path, record: str, timed: str) -> str:
+    estimate = json.loads((root / record).read_text())
+    if estimate["run"] != timed:
+        raise ValueError(f"{record}: estimates {estimate['run']}, not {timed} (python -m bench.estimate_without_bf16 "
+                         f"{timed} --out {record})")
+    return f"{estimate['estimated_total_minutes']:.0f}"
+
+
 # name -> the value as README prints it, from committed results and params
 FACTS: dict[str, Callable[[Path], str]] = {
     "report_psnr_offset": lambda root: f"{REPORT_PSNR_OFFSET_DB:.2f}",
@@ -113,6 +124,8 @@ FACTS: dict[str, Callable[[Path], str]] = {
     "default_minutes": lambda root: _minutes(root, DEFAULT_TIMED),
     "default_minutes_fp32": lambda root: _minutes(root, DEFAULT_TIMED_FP32),
     "lego_minutes": lambda root: _minutes(root, LEGO_TIMED),
+    "default_minutes_without_bf16": lambda root: _estimated_minutes(root, DEFAULT_ESTIMATE, DEFAULT_TIMED),
+    "lego_minutes_without_bf16": lambda root: _estimated_minutes(root, LEGO_ESTIMATE, LEGO_TIMED),
     "lego_pretrain_steps": lambda root: str(_param(root, LEGO / "params.yaml", "pretrain.train.steps")),
     "default_mask": lambda root: f"`{_delta_masks(root)[0]['mask']}`",
     "default_mask_iou": lambda root: _per_seed([m["iou"] for m in _delta_masks(root)], ".2f"),
