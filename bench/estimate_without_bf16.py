@@ -2,7 +2,7 @@
 group by stage group, from ratios measured between the two kinds of host. An estimate, not a measurement: run
 ``bench.pipeline_time`` on such a host to measure it.
 
-    python -m bench.estimate_without_bf16 bench/results/pipeline_time_lego_zen5_bf16_p600.json [--out FILE]
+    python -m bench.estimate_without_bf16 bench/results/pipeline_time_lego_zen5_bf16_p1000.json [--out FILE]
 
 Prints one line per group and the total in minutes; ``--out`` also writes them as JSON. Asserts nothing.
 """
