@@ -1,5 +1,6 @@
 """`precision: auto` picks bf16 only where bf16 matmuls run natively; runs record what it resolved to; importing
-nerfpipe pins MKL to its reproducible code path; the trainers' Adam is torch's fused one where the device has it."""
+nerfpipe pins MKL to its reproducible code path; the trainers' Adam is torch's fused one where the device has it;
+an evaluation measures its own peak memory."""
 import os
 import subprocess
 import sys
@@ -94,3 +95,14 @@ def test_without_cpu_affinity_the_thread_count_falls_back_to_every_core(monkeypa
         assert configure_runtime()["threads"] == 3 == torch.get_num_threads()
     finally:
         torch.set_num_threads(threads)
+
+
+def test_an_evaluation_reports_its_own_peak_memory_not_the_largest_of_the_process():
+    from nerfpipe.core.measure import peak_rss_mb
+    from nerfpipe.evaluation.scoring import reset_peak_rss
+    block = torch.ones(400 * 2 ** 20 // 4)            # 400 MiB touched, then freed
+    high = peak_rss_mb()
+    del block
+    if not reset_peak_rss():
+        pytest.skip("this system has no peak-memory reset (/proc/self/clear_refs)")
+    assert peak_rss_mb() < high - 300

@@ -162,8 +162,7 @@ CLAIMS: dict[str, Claim] = {c.key: c for c in (
                  "detail"))),
     Claim("static_dirs", "Sec. 3.2", "using or not using the viewing direction as an additional input makes no "
                                      "significant difference when there is no specular reflection.",
-          (Check("no difference between 5D and 3D (the default scene does have a glossy dome)", "static", "nerf5d",
-                 "nerf3d", "psnr", "same"),)),
+          (Check("no difference between 5D and 3D", "static", "nerf5d", "nerf3d", "psnr", "same"),)),
     Claim("dynamic", "Sec. 4.2", "Time-NeRF performs better than D-NeRF in PSNR and SSIM.",
           (Check("T-NeRF beats D-NeRF in PSNR", "pretrain", "tnerf", "dnerf", "psnr"),
            Check("... and in SSIM", "pretrain", "tnerf", "dnerf", "ssim"),

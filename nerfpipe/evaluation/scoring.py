@@ -67,10 +67,23 @@ def score_model(model, test: SceneData, device: torch.device, *, precision: str,
     return result, views
 
 
+def reset_peak_rss() -> bool:
+    """Start this process's peak resident memory afresh (Linux: ``/proc/self/clear_refs``), so that a stage that
+    evaluates several runs one after another reports each run's own peak, not the largest so far; False where the
+    system has no such reset (the peak then stays the process's)."""
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+        return True
+    except OSError:
+        return False
+
+
 def evaluate_run(run_dir: str | Path, test: SceneData, device: torch.device, *, precision: str, chunk: int,
                  max_views: int = 0, perceptual: tuple[str, ...] = (), crop: int = 48
                  ) -> tuple[dict, dict[str, np.ndarray]]:
-    """Render the test views of a trained run; its metrics (see :func:`view_metrics`) and cost."""
+    """Render the test views of a trained run; its metrics (see :func:`view_metrics`) and cost, with the peak
+    memory of this evaluation alone (the test views already loaded included)."""
+    reset_peak_rss()
     model, _ = load_model(run_dir, device)
     result, views = score_model(model, test, device, precision=precision, chunk=chunk, max_views=max_views,
                                 perceptual=perceptual, crop=crop)

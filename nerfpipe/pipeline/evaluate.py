@@ -55,11 +55,13 @@ def evaluate_group(group: str, cfg: GroupEval) -> dict:
                                       perceptual=ev.perceptual, crop=ev.crop)
             results[(name, seed)] = res
             write_json({"name": name, **res}, paths.metrics_file(g.metrics, layout.run))
+            # copies of the views the figures show: a slice would keep the run's whole stack of renders alive
+            # (50 views at 400 px: 96 MB a run, over 700 MB by the eighth)
             if seed == seeds[0]:
-                first_views[name] = views["rgb"][0]
+                first_views[name] = views["rgb"][0].copy()
             if name not in worst or res["psnr_min_view"] < worst[name][0]:
                 k = res["worst_view"]
-                worst[name] = (res["psnr_min_view"], f"seed {seed}, view {k}", views["rgb"][k], test.images[k])
+                worst[name] = (res["psnr_min_view"], f"seed {seed}, view {k}", views["rgb"][k].copy(), test.images[k])
             extra = "".join(f", {k} {res[k]:.2f}" for k in ("psnr_moving", "psnr_static") if k in res)
             print(f"{g.metrics}/{layout.run}: PSNR {res['psnr']:.3f} dB, SSIM {res['ssim']:.4f}{extra}")
     perceptual = tuple(f"{m}{part}" for m in metrics.perceptual_names() for part in ("", "_moving"))
@@ -137,7 +139,7 @@ def score_finetune_run(run_dir, steps: tuple[int, ...], test, device, ev: EvalFi
         res, views = score_model(model, test, device, precision=ev.precision, chunk=ev.chunk,
                                  perceptual=ev.perceptual, crop=ev.crop)
         scores[str(step)] = {**{k: v for k, v in res.items() if k not in NOT_TABULATED}, **run["steps"][str(step)]}
-        frames[step] = views["rgb"][min(ev.frame, len(views["rgb"]) - 1)]
+        frames[step] = views["rgb"][min(ev.frame, len(views["rgb"]) - 1)].copy()    # not the whole stack
     last = scores[str(steps[-1])]
     record = {k: v for k, v in run.items() if k != "steps"}
     record.update({k: v for k, v in last.items() if k not in record}, views=res["views"], steps=scores)

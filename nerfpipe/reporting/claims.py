@@ -49,7 +49,7 @@ def differences_text(check: Comparison, j: Judgement, fmt: Callable[[verdicts.Di
         return "; ".join(f"{what}: {fmt(d, check.metric)}" for what, d in j.differences)
     if isinstance(check, Worst):
         closest, d = j.differences[0]
-        return f"the closest row, `{closest}`, beats `{check.name}` by {fmt(d, check.metric)}"
+        return f"`{closest}` - `{check.name}`, the closest row: {fmt(d, check.metric)}"
     return fmt(j.differences[0][1], check.metric)
 
 

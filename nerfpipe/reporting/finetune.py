@@ -71,7 +71,14 @@ def plot_frames(renders: dict[str, dict[int, np.ndarray]], gt: np.ndarray, out: 
         axes[i, -1].imshow(crop(gt), interpolation="nearest")
         axes[i, -1].set_title("ground truth", fontsize=8)
     for ax in axes.flat:
-        ax.axis("off")
+        if ax.get_images():          # a thin frame: a crop's white background would otherwise melt into the page
+            ax.set_xticks([])
+            ax.set_yticks([])
+            for spine in ax.spines.values():
+                spine.set_edgecolor("0.6")
+                spine.set_linewidth(0.6)
+        else:
+            ax.axis("off")
     if box is not None:
         title += (f"\n{box[2] - box[0]} x {box[3] - box[1]} px crops, enlarged with nearest-neighbour "
                   "interpolation (each pixel a flat square, nothing smoothed)")

@@ -168,8 +168,9 @@ def dynamic_section(inp: Inputs, moving_floor_db: float | None = None) -> list[s
                            {"train_seconds": 0, "ms_per_step": 0, "samples_per_ray": 1}), ""]
     out += stopped_lines(runs)
     out += render_claim(CLAIMS["dynamic"], runs, moving_floor_db)
-    out += ["The report judged this on the real D-NeRF lego; the procedural scene's arm moves more than lego's "
-            "shovel, which is where a deformation field should help.", ""]
+    if "psnr_moving" in t:          # the procedural scene (real frames carry no motion masks)
+        out += ["The report judged this on the real D-NeRF lego; the procedural scene's arm moves more than lego's "
+                "shovel, which is where a deformation field should help.", ""]
     if not runs.empty:
         out += _dnerf_variant_lines(t, runs, moving_floor_db)
     out += ["![training curves](figures/pretrain/curves.png)", "", "![test frame](figures/pretrain/views.png)", "",
@@ -258,9 +259,10 @@ def finetune_section(inp: Inputs, moving_floor_db: float | None = None) -> list[
         best = variants.loc[variants["iou"].idxmax(), "variant"] if scored else None
         rank = ("the best by IoU" if best == chosen else
                 f"`{best}` has the best IoU" if best is not None else "no ground-truth motion to rank them")
-        out += ["The moving-region masks against the ground-truth moving pixels of the training frames, mean over the "
-                f"seeds of the weight maps (the delta sampler draws from `{chosen}`: {rank}; the report's own recipe "
-                "is `report`):", "",
+        against = ("against the ground-truth moving pixels of the training frames" if scored else
+                   "on real frames, which carry no motion masks: what each covers and costs")
+        out += [f"The moving-region masks {against}, mean over the seeds of the weight maps (the delta sampler draws "
+                f"from `{chosen}`: {rank}; the report's own recipe is `report`):", "",
                 markdown_table(variants, ["variant", "recipe", "seeds", "iou", "precision", "recall", "mask_fraction",
                                           "seconds"],
                                {"iou": 3, "precision": 3, "recall": 3, "mask_fraction": 4, "seconds": 1},
@@ -320,7 +322,7 @@ MEMORY_BUDGET_MB = 2048
 
 def memory_table(metrics_dir: Path) -> pd.DataFrame:
     """Per metrics group, the largest peak resident memory any of its runs recorded (``*peak_rss_mb`` keys: the
-    stage's whole process, data and rendering included) and which run and phase it was."""
+    stage's process while it trained or scored that run, its data included) and which run and phase it was."""
     rows = []
     for group in sorted(p for p in metrics_dir.iterdir() if p.is_dir()):
         peaks = [(v, f.stem, k) for f in sorted(group.glob("*.json")) for k, v in read_json(f).items()
@@ -338,8 +340,9 @@ def memory_lines(inp: Inputs) -> list[str]:
         return []
     worst = table.loc[table["peak_rss_mb"].idxmax()]
     verdict = "within" if worst["peak_rss_mb"] <= MEMORY_BUDGET_MB else "over"
-    return ["Peak resident memory of each stage's process (its metrics' `*peak_rss_mb`), the largest run per "
-            f"group: the largest, {worst['peak_rss_mb']:.0f} MB ({worst['group']} {worst['run']}), is {verdict} "
+    return ["Peak resident memory of each run's training and evaluation (its metrics' `*peak_rss_mb`: the stage's "
+            "process while it trained or scored that run, its data included), the largest run per group: the "
+            f"largest, {worst['peak_rss_mb']:.0f} MB ({worst['group']} {worst['run']}), is {verdict} "
             f"the {MEMORY_BUDGET_MB} MB budget.", "",
             markdown_table(table, ["group", "runs", "peak_rss_mb", "run", "phase"], {"peak_rss_mb": 0}), ""]
 
