@@ -32,16 +32,13 @@ def place_labels(ax: Axes, points: Sequence[tuple[float, float]], texts: Sequenc
     for (x, y), text in zip(points, texts):
         for ring in _RINGS:
             for sx, sy, ha, va in _DIRECTIONS:
+                # far from its marker, a label gets a leader line that says whose it is (not part of its box)
                 ann = ax.annotate(text, (x, y), xytext=(sx * ring, sy * ring), textcoords="offset points",
-                                  fontsize=fontsize, ha=ha, va=va)
+                                  fontsize=fontsize, ha=ha, va=va, arrowprops=leader if ring >= LEADER_RING else None)
                 box = _text_box(ann, renderer)
                 inside = (box.x0 >= frame.x0 and box.x1 <= frame.x1 and box.y0 >= frame.y0 and box.y1 <= frame.y1)
                 if inside and not any(box.overlaps(b) for b in taken):
                     taken.append(box)
-                    if ring >= LEADER_RING:      # far from its marker: a leader line says whose label it is
-                        ann.remove()
-                        ax.annotate(text, (x, y), xytext=(sx * ring, sy * ring), textcoords="offset points",
-                                    fontsize=fontsize, ha=ha, va=va, arrowprops=leader)
                     break
                 ann.remove()
             else:
