@@ -20,12 +20,13 @@ def pytest_xdist_auto_num_workers(config) -> int:
 
 
 # Modules in the order xdist hands them out (pyproject: --dist loadscope --no-loadscope-reorder), longest first, so
-# that two workers finish together (longest-first scheduling). Seconds measured on 2 cores, both workers busy:
-# test_pipeline_nerf 350 (145 of them building the shared tiny run, which the other pipeline modules wait for),
-# test_dynamic 165, test_pipeline_full 150, test_remote_and_experiments 140, test_pipeline_reliability 100,
-# test_pipeline_2d 40, test_train 25; every other module under 10. Modules not named keep their file order after.
-LONGEST_FIRST = ("test_pipeline_nerf", "test_dynamic", "test_pipeline_full", "test_remote_and_experiments",
-                 "test_pipeline_reliability", "test_pipeline_2d", "test_train")
+# that two workers finish together (longest-first scheduling). test_pipeline_nerf goes first because it builds the
+# shared tiny run (about 190 s on 2 busy cores) that the other pipeline modules copy; the next two need no tiny run
+# (test_dynamic 130 s, test_default_params 110 s), so the second worker is busy until the run is there instead of
+# waiting for it. Then test_pipeline_full 220, test_remote_and_experiments 200, test_pipeline_reliability 195,
+# test_pipeline_2d 60, test_train 25; every other module under 20. Modules not named keep their file order after.
+LONGEST_FIRST = ("test_pipeline_nerf", "test_dynamic", "test_default_params", "test_pipeline_full",
+                 "test_remote_and_experiments", "test_pipeline_reliability", "test_pipeline_2d", "test_train")
 
 
 def pytest_collection_modifyitems(config, items) -> None:

@@ -137,6 +137,8 @@ pretrain:
     tnerf: {field: tnerf, time_freqs: 6, width: 128, sigma_activation: relu}
     dnerf: {field: dnerf, time_freqs: 4, deform_depth: 4, deform_width: 64, deform_skips: [], deform_xyz_freqs: 10,
             deform_l1: 0.0, deform_head_init: zero, width: 128, lr_scale: 0.25}
+    # (lr_scale 1.0: 19.38 / 19.08 dB against 18.66 / 18.26, but its delta mask leaves the shovel for the tracks and
+    # the base plate; docs/results/lego-profile.md)
     # (n_coarse 192, the README's recipe: 20.5-20.8 dB at 1900 steps against 20.4 at 96, for 1.2x the step and 1.8x
     # the render; docs/PERFORMANCE.md)
     kplanes: {field: kplanes, plane_resolutions: [64, 128, 256], plane_channels: 16, time_resolution: 13, depth: 2,
